@@ -1,0 +1,1 @@
+install(FILES tvpd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/tvp)

@@ -1,0 +1,17 @@
+# One folder per pipeline stage; pure logic first, hardware edges last.
+set(TVP_STAGES
+  core        # value types shared by every stage (Fix, telemetry samples)
+  geometry    # pixel → camera → body → NED → WGS84, uncertainty
+  detector    # binarise → segment → normalised correlation; search modes
+  sim         # synthetic flight renderer with exact truth (used by tools and tests)
+  recording   # recording directories and CSV files (conventions.md)
+  config      # TOML configuration with file/line/key errors
+  pipeline    # telemetry buffer, per-frame fix, smoothing
+  link        # MAVLink 2 and NMEA 0183 encoders/parsers (pure)
+  serial      # termios serial port (hardware edge)
+)
+foreach(stage IN LISTS TVP_STAGES)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+    add_subdirectory(${stage})
+  endif()
+endforeach()

@@ -1,0 +1,42 @@
+#include "tvp/geometry/attitude.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tvp::geometry {
+
+Eigen::Matrix3d body_to_ned(const Attitude& att) noexcept {
+  return (Eigen::AngleAxisd(att.yaw_rad, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(att.pitch_rad, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(att.roll_rad, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+Attitude attitude_from_rotation(const Eigen::Matrix3d& R) noexcept {
+  Attitude a;
+  a.pitch_rad = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+  a.roll_rad = std::atan2(R(2, 1), R(2, 2));
+  a.yaw_rad = wrap_pi(std::atan2(R(1, 0), R(0, 0)));
+  return a;
+}
+
+double wrap_pi(double angle_rad) noexcept {
+  double a = std::remainder(angle_rad, 2.0 * M_PI);  // [−π, π]
+  if (a <= -M_PI) a += 2.0 * M_PI;
+  return a;
+}
+
+Eigen::Matrix3d default_camera_to_body() noexcept {
+  // Columns are the camera axes in body FRD: x_c → +y_b, y_c → −x_b, z_c → +z_b.
+  Eigen::Matrix3d R;
+  R << 0, -1, 0,
+       1, 0, 0,
+       0, 0, 1;
+  return R;
+}
+
+Eigen::Matrix3d Mount::camera_to_body() const noexcept {
+  return body_to_ned(misalignment) * default_camera_to_body();
+}
+
+}  // namespace tvp::geometry
