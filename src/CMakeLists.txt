@@ -2,6 +2,7 @@
 set(TVP_STAGES
   core        # value types shared by every stage (Fix, telemetry samples)
   geometry    # pixel → camera → body → NED → WGS84, uncertainty
+  target      # the cooperative target: one definition → print files, renderer, templates
   detector    # binarise → segment → normalised correlation; search modes
   sim         # synthetic flight renderer with exact truth (used by tools and tests)
   recording   # recording directories and CSV files (conventions.md)

@@ -62,6 +62,9 @@ struct TelemetryConfig {
   /// Which yaw feeds the camera-ray rotation: "telemetry" (flight controller) or
   /// "vision" (the heading measured from the target's angle, independent of the compass).
   std::string yaw_source = "vision";
+  /// "interpolate" (slerp to the exposure time) or "latest" (newest sample before it;
+  /// only to measure what interpolation gains).
+  std::string attitude_mode = "interpolate";
 };
 
 /// [height]: barometer or vision (paper §1.2: vision below ~40 m).

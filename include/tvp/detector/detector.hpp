@@ -1,0 +1,222 @@
+#pragma once
+// Target detector (paper §3.2): binarise → segment → normalised correlation against a
+// rotated template bank, with search modes (§3.2.4–3.2.5) and big/small switching (eq. 6).
+// Pure library: OpenCV core only (cv::Mat as the frame container). All buffers are
+// allocated in the constructor; detect() does not touch the heap.
+// Design rationale and measured figures: src/detector/README.md.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "tvp/core/fix.hpp"
+#include "tvp/target/target.hpp"
+
+namespace tvp::detector {
+
+/// How the binarisation threshold is chosen (eq. 1, "from the surroundings").
+enum class ThresholdMode : std::uint8_t {
+  /// Per-tile threshold = midpoint of the darkest and brightest value in the smallest
+  /// neighbourhood (of reach_tiles) whose contrast reaches min_contrast_dn. Follows
+  /// shadows and gain changes; uniform areas far from any edge are "not dark".
+  adaptive = 0,
+  /// One Otsu threshold for the whole search region: cheapest, fails under shadows.
+  otsu = 1,
+  /// While locked, the midpoint of the locked target's measured white and black levels
+  /// (the search region is small then, so one value fits); adaptive until the first lock.
+  learned = 2,
+};
+
+struct DetectorParams {
+  // ---- binarisation ----
+  ThresholdMode threshold_mode = ThresholdMode::adaptive;
+  /// Full-frame segmentation runs on a 2×2-max-decimated image (factor, 1/2/4/8).
+  /// Max-decimation erodes dark areas, so the white margin that isolates the arrow
+  /// survives down to 10-px targets; 2 = 4× fewer pixels to label. 1 = slowest, finds
+  /// smaller targets; 4 loses targets below ~20 px.
+  int decimate = 2;
+  /// Side of a threshold tile, decimated pixels. Smaller = follows shadow edges more
+  /// closely but costs more and is noisier.
+  int tile_px = 8;
+  /// Neighbourhood radii (tiles) tried in order for the threshold; the first whose
+  /// max−min reaches min_contrast_dn is used. The largest must exceed the depth of the
+  /// biggest target's uniform black interior (~0.17 of its side) in tiles.
+  std::array<int, 3> reach_tiles = {1, 3, 9};
+  /// Minimum local contrast (DN) for a threshold to exist. Lower = finds fainter targets
+  /// and labels more ground texture (more candidates, more time).
+  int min_contrast_dn = 24;
+
+  // ---- segmentation prefilters ----
+  /// Smallest / largest apparent target side searched, pixels. max 0 = frame height.
+  double min_size_px = 9.0;
+  double max_size_px = 0.0;
+  /// Bounding-box aspect of a dark component (long/short). The arrow is <= 1.3 at any
+  /// rotation; perspective and blur widen it.
+  double max_aspect = 2.2;
+  /// Dark area / bounding-box area. The arrow is 0.42 (axis-aligned) … 0.61 (45°).
+  double min_fill = 0.22;
+  double max_fill = 0.90;
+  /// At most this many components (largest first) are matched per frame; bounds the
+  /// time on heavily textured ground.
+  int max_candidates = 48;
+
+  // ---- matching (eq. 2–4) ----
+  /// Template side, pixels. 32 keeps a 10-px target's shape and costs ~700 MACs per
+  /// rotation; larger improves angle precision on big targets at linear cost.
+  int template_px = 32;
+  /// Angular resolution of the template bank, degrees; the peak is refined by a parabola
+  /// through the neighbouring rotations.
+  double angle_step_deg = 1.0;
+  /// First pass over 360° uses every coarse_step_deg; then the bank around the best.
+  /// Larger = faster, but a too coarse pass can miss the true peak (>= 10° is risky).
+  double coarse_step_deg = 5.0;
+  /// Gaussian blur of the templates, template pixels: matches the blur of resampled
+  /// small targets; 0 = sharp templates (higher scores on large targets only).
+  double template_blur_px = 0.7;
+  /// Minimum normalised correlation [−1, 1] for a detection. Lower = more detections of
+  /// blurred/tilted targets, but ground markings get closer (see README figures).
+  double min_score = 0.70;
+  /// Minimum white−black difference (DN) measured on the candidate.
+  int min_target_contrast_dn = 24;
+  /// Centre/size refinement passes (darkness-weighted centroid over the target disc).
+  int refine_iterations = 3;
+
+  // ---- search modes (§3.2.4–3.2.5) ----
+  /// Tracking region side = track_roi_scale × predicted target side + motion allowance.
+  double track_roi_scale = 2.0;
+  /// Motion allowance = track_motion_gain × |predicted motion per frame| on each side, px.
+  double track_motion_gain = 2.0;
+  /// In tracking, decimate so that the target spans at least this many decimated pixels;
+  /// keeps the work per frame roughly constant whatever the target's size.
+  int track_min_dec_px = 24;
+  int max_track_decimate = 8;
+  /// After a loss the region side is multiplied by this per frame until it covers the frame.
+  double grow_factor = 2.0;
+
+  // ---- big/small switching (eq. 6) ----
+  /// Focal length, pixels, to compare sizes with height_hint_m; set from the camera model.
+  double fx_px = 1371.02;
+  /// eq. 6: ratio = big target's pixel area / height (px²/m). Above thresh_val the small
+  /// target is used. 80 000 ≈ 6 m with the default camera and a 3 m big target.
+  double thresh_val_px2_per_m = 80000.0;
+  /// Hysteresis, fraction of thresh_val: switch to small above (1+h)·thresh_val, back to
+  /// big below (1−h)·thresh_val. Prevents flapping with a noisy height.
+  double switch_hysteresis = 0.3;
+  /// A detection whose size disagrees with fx·side/height_hint by more than this factor
+  /// for both targets is rejected (consistency check); 0 disables.
+  double size_height_tolerance = 2.5;
+  /// A dark component this close to the image border (px) counts as cut by the border.
+  double border_margin_px = 1.0;
+};
+
+struct StageTimings {
+  double binarise_ms = 0, segment_ms = 0, match_ms = 0, total_ms = 0;
+  int candidates = 0;  ///< components that passed the geometric prefilters
+  int matched = 0;     ///< candidates that passed correlation and consistency checks
+  int components = 0;  ///< all dark components labelled
+  int decimation = 1;  ///< decimation factor used this frame
+};
+
+struct Detection {
+  bool found = false;
+  TargetKind target = TargetKind::none;  ///< which target this result is
+  SearchMode mode = SearchMode::full;    ///< mode used for THIS frame
+  Eigen::Vector2d center_px = Eigen::Vector2d::Zero();  ///< sub-pixel centre, distorted px
+  /// Direction of the target's "up" arrow in the image, from image up (−v) towards image
+  /// right (+u), (−π, π].
+  double angle_rad = 0;
+  double size_px = 0;   ///< apparent side of the detected target's square extent, px
+  double score = 0;     ///< normalised correlation [−1, 1]
+  double area_px2 = 0;  ///< apparent area of the detected target's extent, px² (size²)
+  /// eq. 6 ratio used this frame: the big target's pixel area / height, px²/m (0 = unknown).
+  double switch_ratio = 0;
+  bool big_cut_by_border = false;  ///< big target judged cut by the image border
+  double white_dn = 0, black_dn = 0;  ///< levels measured on the target
+  cv::Rect search_region;             ///< region searched this frame
+  StageTimings timings;
+};
+
+class Detector {
+ public:
+  /// Throws std::invalid_argument naming the parameter when a value is out of range.
+  Detector(const target::TargetSpec& spec, const DetectorParams& params, int width_px,
+           int height_px);
+
+  /// grey: CV_8UC1 frame of the constructor's size (throws std::invalid_argument otherwise).
+  /// height_hint_m: current height above the target (<= 0: unknown), used for the
+  /// big/small choice (eq. 6) and the size consistency check. No heap allocation.
+  const Detection& detect(const cv::Mat& grey, double height_hint_m);
+  void reset();  ///< forget the lock and the big/small state
+
+  const DetectorParams& params() const noexcept { return p_; }
+  int template_count() const noexcept { return n_angles_; }
+
+  // ---- internals exposed for tests and benchmarks ----
+  struct Candidate {
+    Eigen::Vector2d center_px;
+    double size_px = 0, angle_rad = 0, score = 0, white = 0, black = 0;
+    bool nest_visible = false;  ///< bright nested square seen at the centre
+  };
+  /// Verified candidates of the last frame (before classification).
+  int verified_count() const noexcept { return n_verified_; }
+  const Candidate& verified(int i) const { return verified_[static_cast<std::size_t>(i)]; }
+
+ private:
+  struct Run {
+    std::int32_t row, c0, c1;  // c1 exclusive, decimated coordinates
+  };
+  struct Component {
+    std::int64_t area = 0;
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // inclusive bbox, decimated
+  };
+
+  void binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int dec);
+  int find(int i) noexcept;
+  bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
+  void correlate(Candidate& cand) noexcept;
+  double sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept;
+
+  target::TargetSpec spec_;
+  DetectorParams p_;
+  int width_ = 0, height_ = 0;
+
+  // Buffers (sized in the constructor).
+  std::vector<std::uint8_t> dec_;   // decimated region, row-major, stride dec_stride_
+  int dec_w_ = 0, dec_h_ = 0;
+  std::vector<std::uint8_t> tmin_, tmax_, tthr_, ta_, tb_;  // tile maps
+  std::vector<std::uint8_t> thr_row_, mask_row_;
+  std::vector<Run> runs_;
+  std::vector<std::int32_t> parent_, row_start_, comp_of_root_;
+  std::vector<Component> comps_;
+  std::vector<std::int32_t> cand_idx_;
+  int n_runs_ = 0, n_comps_ = 0;
+  bool runs_truncated_ = false;
+
+  // Template bank (eq. 3–4): n_angles_ × mask_n_ normalised floats.
+  int n_angles_ = 0, mask_n_ = 0;
+  std::vector<float> mask_u_, mask_v_;  // template pixel centres in units of the side
+  std::vector<float> bank_;
+  std::vector<float> sample_;
+  std::vector<double> scores_;
+
+  std::vector<Candidate> verified_;
+  int n_verified_ = 0;
+
+  // Tracking state.
+  bool locked_ = false;
+  bool last_found_ = false;
+  TargetKind last_kind_ = TargetKind::none;
+  Eigen::Vector2d last_c_ = Eigen::Vector2d::Zero(), vel_ = Eigen::Vector2d::Zero();
+  double last_size_ = 0;  // size of last_kind_
+  double last_white_ = 0, last_black_ = 0;
+  double grow_side_ = 0;
+  int frames_since_found_ = 0;
+  bool use_small_ = false;
+
+  Detection det_;
+};
+
+}  // namespace tvp::detector

@@ -1,0 +1,126 @@
+#pragma once
+// NMEA 0183 GPS emulation towards the flight controller's GPS input (paper §1: the position
+// is sent back "as an emulated GPS signal"), and a strict NMEA sentence reader (used by the
+// tests and the fuzzer; also usable to inspect a real receiver's output).
+//
+// Per epoch: GGA, RMC, VTG, GSA, GST, HDT (each selectable), GGA and RMC back-to-back first
+// because ArduPilot's NMEA driver requires both within 150 ms. No heap allocation per epoch.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "tvp/core/fix.hpp"
+#include "tvp/link/velocity.hpp"
+
+namespace tvp::link {
+
+/// `[outputs.nmea]` settings (config key = field name).
+struct NmeaConfig {
+  std::string talker = "GP";  ///< "GP" (GPS) or "GN" (multi-constellation); any two letters A–Z
+  double rate_hz = 5.0;       ///< epochs per second, 1–20 (applied by the caller with RateGate)
+  bool gga = true, rmc = true, vtg = true, gsa = true, gst = true, hdt = true;
+  /// Satellites reported in GGA. We use none; FCs gate on the count (ArduPilot's EKF wants ≥ 6).
+  int satellites = 12;
+  /// GGA fix quality for a valid fix: 1 = GPS, 2 = DGPS, 4 = RTK fixed, 5 = RTK float.
+  int fix_quality = 1;
+  /// Geoid undulation N at the site, m: GGA altitude = h_ellipsoid − N, separation = N
+  /// (0 reports ellipsoidal height as "MSL"; gpsd's altHAE then equals Fix::alt_m).
+  double geoid_separation_m = 0.0;
+  /// User-equivalent range error that turns σ into DOPs, m: HDOP = √2·σ_h / uere (the
+  /// horizontal RMS error of two axes of σ_h each, divided by the ranging error).
+  double uere_m = 1.0;
+  VelocityConfig velocity{};  ///< ground speed/course in RMC/VTG from consecutive fixes
+};
+
+/// Throws std::invalid_argument naming the offending key (outputs.nmea.<key>).
+void validate(const NmeaConfig& config);
+
+/// Degrees → NMEA "ddmm.mmmmmm" / "dddmm.mmmmmm" (6 decimals of minutes = 1.9 mm) and
+/// hemisphere; rounding is done on integer micro-minutes so 59.9999996' never prints as 60'.
+/// Returns the number of characters written (≤ 15) into out.
+std::size_t format_nmea_angle(double deg, bool is_latitude, char* out, std::size_t size, char& hemisphere) noexcept;
+/// XOR of the characters between '$' and '*'.
+std::uint8_t nmea_checksum(std::string_view body) noexcept;
+
+class NmeaEncoder {
+ public:
+  static constexpr std::size_t kMaxEpochBytes = 640;  ///< 6 sentences × ≤ 100 chars
+
+  explicit NmeaEncoder(NmeaConfig config);
+
+  /// One epoch of sentences for `fix`. utc_ns: UTC (Unix epoch, ns) of the fix's exposure
+  /// time, from the FC's SYSTEM_TIME (UtcClock); nullopt → time/date fields left empty
+  /// (marked invalid). The view stays valid until the next call.
+  std::string_view encode(const Fix& fix, std::optional<std::int64_t> utc_ns);
+
+  [[nodiscard]] const NmeaConfig& config() const noexcept { return config_; }
+
+ private:
+  NmeaConfig config_;
+  VelocityEstimator velocity_;
+  std::array<char, kMaxEpochBytes> buf_{};
+  std::size_t len_ = 0;
+};
+
+/// One checksum-verified sentence. fields[0] is the address ("GPGGA"); at most kMaxFields.
+struct NmeaSentence {
+  static constexpr std::size_t kMaxFields = 32;
+  std::array<std::string_view, kMaxFields> fields{};
+  std::size_t n_fields = 0;
+  [[nodiscard]] std::string_view type() const noexcept {  // "GGA" for "GPGGA"
+    return fields[0].size() >= 3 ? fields[0].substr(fields[0].size() - 3) : fields[0];
+  }
+  [[nodiscard]] std::string_view talker() const noexcept {
+    return fields[0].size() >= 5 ? fields[0].substr(0, 2) : std::string_view{};
+  }
+};
+
+struct NmeaReaderStats {
+  std::uint64_t sentences = 0;         ///< checksum OK
+  std::uint64_t checksum_errors = 0;   ///< framed, wrong or missing checksum
+  std::uint64_t overlong = 0;          ///< '$' … beyond kMaxSentence without a line end
+  std::uint64_t garbage_bytes = 0;     ///< bytes outside any sentence
+};
+
+/// Byte stream → sentences. Resynchronises on every '$' (a '$' inside a sentence starts a
+/// new one: a dropped line end must not swallow the next sentence).
+class NmeaReader {
+ public:
+  static constexpr std::size_t kMaxSentence = 120;  ///< NMEA says 82; receivers exceed it
+
+  class Sink {
+   public:
+    virtual ~Sink() = default;
+    virtual void on_sentence(const NmeaSentence& sentence) = 0;
+  };
+
+  void feed(const std::uint8_t* data, std::size_t size, Sink& sink);
+  [[nodiscard]] const NmeaReaderStats& stats() const noexcept { return stats_; }
+
+ private:
+  void finish(Sink& sink);
+  std::array<char, kMaxSentence> buf_{};
+  std::size_t len_ = 0;
+  bool in_sentence_ = false;
+  NmeaReaderStats stats_;
+};
+
+/// Decoded GGA (the fields the tests and ArduPilot use).
+struct GgaData {
+  bool has_time = false;
+  double utc_seconds_of_day = 0.0;
+  bool has_position = false;
+  double lat_deg = 0.0, lon_deg = 0.0;
+  int quality = 0;
+  int satellites = 0;
+  double hdop = 0.0;
+  double alt_msl_m = 0.0, geoid_separation_m = 0.0;
+};
+/// nullopt if the sentence is not a well-formed GGA.
+std::optional<GgaData> parse_gga(const NmeaSentence& sentence) noexcept;
+
+}  // namespace tvp::link

@@ -1,0 +1,319 @@
+#include "tvp/link/nmea.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <numbers>
+#include <stdexcept>
+
+namespace tvp::link {
+
+namespace {
+
+constexpr double kKnotsPerMps = 3600.0 / 1852.0;
+constexpr double kKmhPerMps = 3.6;
+// DOPs are printed with 2 decimals; a receiver never reports below this, and 0 would read
+// as "unknown" to some parsers.
+constexpr double kMinDop = 0.1;
+constexpr double kMaxDop = 99.99;
+// Below this speed the course is noise; RMC/VTG leave it empty (gpsd: track unknown).
+constexpr double kMinSpeedForCourseMps = 0.1;
+
+double rad_to_compass_deg(double rad) noexcept {
+  double deg = std::fmod(rad * 180.0 / std::numbers::pi, 360.0);
+  if (deg < 0.0) deg += 360.0;
+  if (deg >= 359.995) deg = 0.0;  // would print as 360.00
+  return deg;
+}
+
+// Appends printf-formatted text; bounded by the buffer (a full buffer truncates, which the
+// encoder treats as a bug: kMaxEpochBytes is sized for the longest epoch).
+class Writer {
+ public:
+  Writer(char* buf, std::size_t cap) : buf_(buf), cap_(cap) {}
+  template <typename... Args>
+  void put(const char* fmt, Args... args) {
+    if (len_ >= cap_) return;
+    const int n = std::snprintf(buf_ + len_, cap_ - len_, fmt, args...);
+    if (n > 0) len_ = std::min(cap_, len_ + static_cast<std::size_t>(n));
+  }
+  void put_str(std::string_view s) {
+    const std::size_t n = std::min(s.size(), cap_ - len_);
+    std::copy_n(s.data(), n, buf_ + len_);
+    len_ += n;
+  }
+  void begin_sentence(std::string_view talker, const char* type) {
+    start_ = len_;
+    put("$%.2s%s", talker.data(), type);
+  }
+  void end_sentence() {
+    const std::string_view body(buf_ + start_ + 1, len_ - start_ - 1);
+    put("*%02X\r\n", static_cast<unsigned>(nmea_checksum(body)));
+  }
+  [[nodiscard]] std::size_t size() const noexcept { return len_; }
+
+ private:
+  char* buf_;
+  std::size_t cap_;
+  std::size_t len_ = 0;
+  std::size_t start_ = 0;
+};
+
+struct UtcParts {
+  char hms[16];   // "hhmmss.ss" or ""
+  char date[8];   // "ddmmyy" or ""
+};
+
+UtcParts utc_parts(std::optional<std::int64_t> utc_ns) noexcept {
+  UtcParts p{};
+  if (!utc_ns) return p;
+  // round to centiseconds first so 59.999 s never prints as "60.00"
+  const std::int64_t cs = (*utc_ns + 5'000'000) / 10'000'000;
+  const std::time_t secs = static_cast<std::time_t>(cs / 100);
+  std::tm tm{};
+  if (gmtime_r(&secs, &tm) == nullptr) return p;
+  std::snprintf(p.hms, sizeof p.hms, "%02d%02d%02d.%02d", tm.tm_hour, tm.tm_min, tm.tm_sec,
+                static_cast<int>(cs % 100));
+  std::snprintf(p.date, sizeof p.date, "%02d%02d%02d", tm.tm_mday, tm.tm_mon + 1, tm.tm_year % 100);
+  return p;
+}
+
+bool parse_double(std::string_view s, double& out) noexcept {
+  if (s.empty()) return false;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  return r.ec == std::errc{} && r.ptr == s.data() + s.size() && std::isfinite(out);
+}
+
+bool parse_int(std::string_view s, int& out) noexcept {
+  if (s.empty()) return false;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  return r.ec == std::errc{} && r.ptr == s.data() + s.size();
+}
+
+// "ddmm.mmmm" + hemisphere → signed degrees
+bool parse_angle(std::string_view value, std::string_view hemi, int deg_digits, double& out) noexcept {
+  if (value.size() < static_cast<std::size_t>(deg_digits) + 2 || hemi.size() != 1) return false;
+  int deg = 0;
+  double minutes = 0.0;
+  if (!parse_int(value.substr(0, static_cast<std::size_t>(deg_digits)), deg)) return false;
+  if (!parse_double(value.substr(static_cast<std::size_t>(deg_digits)), minutes)) return false;
+  if (deg < 0 || minutes < 0.0 || minutes >= 60.0) return false;
+  out = deg + minutes / 60.0;
+  if (hemi == "S" || hemi == "W") {
+    out = -out;
+  } else if (hemi != "N" && hemi != "E") {
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void validate(const NmeaConfig& c) {
+  auto fail = [](const std::string& key, const std::string& why) {
+    throw std::invalid_argument("outputs.nmea." + key + ": " + why);
+  };
+  if (c.talker.size() != 2 || !std::all_of(c.talker.begin(), c.talker.end(), [](char ch) { return ch >= 'A' && ch <= 'Z'; }))
+    fail("talker", "must be two capital letters (GP, GN), got \"" + c.talker + "\"");
+  if (!(c.rate_hz >= 1.0 && c.rate_hz <= 20.0)) fail("rate_hz", "must be 1–20 Hz, got " + std::to_string(c.rate_hz));
+  if (c.satellites < 0 || c.satellites > 99) fail("satellites", "must be 0–99");
+  if (c.fix_quality < 1 || c.fix_quality > 8) fail("fix_quality", "must be 1–8 (1 = GPS fix)");
+  if (!(std::abs(c.geoid_separation_m) < 200.0)) fail("geoid_separation_m", "must be within ±200 m");
+  if (!(c.uere_m > 0.0)) fail("uere_m", "must be > 0");
+  if (!(c.velocity.tau_s >= 0.0)) fail("velocity.tau_s", "must be ≥ 0");
+  if (!(c.velocity.max_gap_s > 0.0)) fail("velocity.max_gap_s", "must be > 0");
+}
+
+std::uint8_t nmea_checksum(std::string_view body) noexcept {
+  std::uint8_t x = 0;
+  for (char ch : body) x = static_cast<std::uint8_t>(x ^ static_cast<std::uint8_t>(ch));
+  return x;
+}
+
+std::size_t format_nmea_angle(double deg, bool is_latitude, char* out, std::size_t size, char& hemisphere) noexcept {
+  hemisphere = is_latitude ? (deg < 0.0 ? 'S' : 'N') : (deg < 0.0 ? 'W' : 'E');
+  const auto micro_min = static_cast<std::int64_t>(std::llround(std::abs(deg) * 60.0 * 1e6));
+  const std::int64_t whole_deg = micro_min / 60'000'000;
+  const std::int64_t rem = micro_min % 60'000'000;
+  const int n = std::snprintf(out, size, is_latitude ? "%02lld%02lld.%06lld" : "%03lld%02lld.%06lld",
+                              static_cast<long long>(whole_deg), static_cast<long long>(rem / 1'000'000),
+                              static_cast<long long>(rem % 1'000'000));
+  return n > 0 ? std::min(static_cast<std::size_t>(n), size - 1) : 0;
+}
+
+NmeaEncoder::NmeaEncoder(NmeaConfig config) : config_(std::move(config)), velocity_(config_.velocity) {
+  validate(config_);
+}
+
+std::string_view NmeaEncoder::encode(const Fix& fix, std::optional<std::int64_t> utc_ns) {
+  const bool valid = fix.valid && std::isfinite(fix.lat_deg) && std::isfinite(fix.lon_deg) && std::isfinite(fix.alt_m);
+  const GroundVelocity vel = velocity_.update(fix);
+  const UtcParts t = utc_parts(utc_ns);
+  const std::string_view talker = config_.talker;
+
+  char lat[20] = "", lon[20] = "";
+  char ns = 'N', ew = 'E';
+  if (valid) {
+    format_nmea_angle(fix.lat_deg, true, lat, sizeof lat, ns);
+    format_nmea_angle(fix.lon_deg, false, lon, sizeof lon, ew);
+  }
+  const char* ns_field = valid ? (ns == 'N' ? "N" : "S") : "";
+  const char* ew_field = valid ? (ew == 'E' ? "E" : "W") : "";
+
+  const double hdop = std::clamp(std::numbers::sqrt2 * fix.sigma_h_m / config_.uere_m, kMinDop, kMaxDop);
+  const double vdop = std::clamp(fix.sigma_v_m / config_.uere_m, kMinDop, kMaxDop);
+  const double pdop = std::min(std::hypot(hdop, vdop), kMaxDop);
+
+  const bool have_vel = valid && vel.valid;
+  const double speed_mps = have_vel ? std::hypot(vel.ned_mps.x(), vel.ned_mps.y()) : 0.0;
+  char course[16] = "";
+  if (have_vel && speed_mps >= kMinSpeedForCourseMps)
+    std::snprintf(course, sizeof course, "%.2f", rad_to_compass_deg(std::atan2(vel.ned_mps.y(), vel.ned_mps.x())));
+  char speed_kn[16] = "", speed_kmh[16] = "";
+  if (have_vel) {
+    std::snprintf(speed_kn, sizeof speed_kn, "%.3f", speed_mps * kKnotsPerMps);
+    std::snprintf(speed_kmh, sizeof speed_kmh, "%.3f", speed_mps * kKmhPerMps);
+  }
+  const char* mode = valid ? "A" : "N";  // NMEA 2.3 mode indicator: autonomous / not valid
+
+  Writer w(buf_.data(), buf_.size());
+  if (config_.gga) {
+    w.begin_sentence(talker, "GGA");
+    if (valid) {
+      w.put(",%s,%s,%s,%s,%s,%d,%02d,%.2f,%.3f,M,%.3f,M,,", t.hms, lat, ns_field, lon, ew_field,
+            config_.fix_quality, config_.satellites, hdop, fix.alt_m - config_.geoid_separation_m,
+            config_.geoid_separation_m);
+    } else {
+      w.put(",%s,,,,,0,00,,,M,,M,,", t.hms);
+    }
+    w.end_sentence();
+  }
+  if (config_.rmc) {
+    w.begin_sentence(talker, "RMC");
+    w.put(",%s,%s,%s,%s,%s,%s,%s,%s,%s,,,%s", t.hms, valid ? "A" : "V", lat, ns_field, lon, ew_field,
+          speed_kn, course, t.date, mode);
+    w.end_sentence();
+  }
+  if (config_.vtg) {
+    w.begin_sentence(talker, "VTG");
+    w.put(",%s,T,,M,%s,N,%s,K,%s", course, speed_kn, speed_kmh, mode);
+    w.end_sentence();
+  }
+  if (config_.gsa) {
+    // No satellites are used: the 12 PRN fields stay empty.
+    w.begin_sentence(talker, "GSA");
+    if (valid) {
+      w.put(",A,3,,,,,,,,,,,,,%.2f,%.2f,%.2f", pdop, hdop, vdop);
+    } else {
+      w.put(",A,1,,,,,,,,,,,,,,,");
+    }
+    w.end_sentence();
+  }
+  if (config_.gst && valid) {
+    // σ of latitude and longitude are both the per-axis σ_h; the error ellipse is a circle.
+    w.begin_sentence(talker, "GST");
+    w.put(",%s,%.3f,%.3f,%.3f,0.0,%.3f,%.3f,%.3f", t.hms, config_.uere_m, fix.sigma_h_m, fix.sigma_h_m,
+          fix.sigma_h_m, fix.sigma_h_m, fix.sigma_v_m);
+    w.end_sentence();
+  }
+  if (config_.hdt) {
+    w.begin_sentence(talker, "HDT");
+    if (valid && fix.yaw_valid && std::isfinite(fix.yaw_rad)) {
+      w.put(",%.2f,T", rad_to_compass_deg(fix.yaw_rad));
+    } else {
+      w.put(",,T");
+    }
+    w.end_sentence();
+  }
+  len_ = w.size();
+  return {buf_.data(), len_};
+}
+
+void NmeaReader::finish(Sink& sink) {
+  in_sentence_ = false;
+  const std::string_view s(buf_.data(), len_);
+  len_ = 0;
+  // s = "$BODY*HH" (line end already stripped)
+  const std::size_t star = s.rfind('*');
+  if (s.size() < 2 || star == std::string_view::npos || star + 3 != s.size()) {
+    ++stats_.checksum_errors;
+    return;
+  }
+  unsigned expected = 0;
+  const auto r = std::from_chars(s.data() + star + 1, s.data() + s.size(), expected, 16);
+  if (r.ec != std::errc{} || r.ptr != s.data() + s.size() ||
+      nmea_checksum(s.substr(1, star - 1)) != expected) {
+    ++stats_.checksum_errors;
+    return;
+  }
+  NmeaSentence out;
+  std::string_view body = s.substr(1, star - 1);
+  while (out.n_fields < NmeaSentence::kMaxFields) {
+    const std::size_t comma = body.find(',');
+    out.fields[out.n_fields++] = body.substr(0, comma);
+    if (comma == std::string_view::npos) break;
+    body.remove_prefix(comma + 1);
+  }
+  if (out.fields[0].size() < 3) {
+    ++stats_.checksum_errors;
+    return;
+  }
+  ++stats_.sentences;
+  sink.on_sentence(out);
+}
+
+void NmeaReader::feed(const std::uint8_t* data, std::size_t size, Sink& sink) {
+  for (std::size_t i = 0; i < size; ++i) {
+    const char ch = static_cast<char>(data[i]);
+    if (ch == '$') {
+      if (in_sentence_) ++stats_.checksum_errors;  // previous one lost its line end
+      in_sentence_ = true;
+      len_ = 0;
+      buf_[len_++] = ch;
+      continue;
+    }
+    if (!in_sentence_) {
+      if (ch != '\r' && ch != '\n') ++stats_.garbage_bytes;
+      continue;
+    }
+    if (ch == '\r' || ch == '\n') {
+      finish(sink);
+      continue;
+    }
+    if (static_cast<unsigned char>(ch) < 0x20 || static_cast<unsigned char>(ch) > 0x7e || len_ == buf_.size()) {
+      ++(len_ == buf_.size() ? stats_.overlong : stats_.checksum_errors);
+      in_sentence_ = false;
+      len_ = 0;
+      continue;
+    }
+    buf_[len_++] = ch;
+  }
+}
+
+std::optional<GgaData> parse_gga(const NmeaSentence& s) noexcept {
+  if (s.type() != "GGA" || s.n_fields < 15) return std::nullopt;
+  GgaData g;
+  const auto& f = s.fields;
+  if (!f[1].empty()) {
+    double hms = 0.0;
+    if (!parse_double(f[1], hms) || f[1].size() < 6) return std::nullopt;
+    const int h = static_cast<int>(hms / 10000.0);
+    const int m = static_cast<int>(std::fmod(hms, 10000.0) / 100.0);
+    g.utc_seconds_of_day = h * 3600.0 + m * 60.0 + std::fmod(hms, 100.0);
+    g.has_time = true;
+  }
+  if (!parse_int(f[6], g.quality)) return std::nullopt;
+  if (!f[2].empty()) {
+    if (!parse_angle(f[2], f[3], 2, g.lat_deg) || !parse_angle(f[4], f[5], 3, g.lon_deg)) return std::nullopt;
+    g.has_position = true;
+  }
+  if (!f[7].empty() && !parse_int(f[7], g.satellites)) return std::nullopt;
+  if (!f[8].empty() && !parse_double(f[8], g.hdop)) return std::nullopt;
+  if (!f[9].empty() && !parse_double(f[9], g.alt_msl_m)) return std::nullopt;
+  if (!f[11].empty() && !parse_double(f[11], g.geoid_separation_m)) return std::nullopt;
+  return g;
+}
+
+}  // namespace tvp::link
