@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 
@@ -127,14 +128,14 @@ class MavlinkEncoder {
  private:
   struct State;
   MavlinkConfig config_;
-  State* state_;  // sequence counter and scratch message; owned
+  std::unique_ptr<State> state_;  // sequence counter and scratch message
   VelocityEstimator velocity_;
 };
 
 // ---- events decoded from the FC -------------------------------------------------------
 
 enum class AttitudeSource : std::uint8_t { attitude, attitude_quaternion };
-enum class HeightSource2 : std::uint8_t {
+enum class FcHeightSource : std::uint8_t {
   global_position_int_relative_alt,  ///< ArduPilot/PX4: height above home, mm
   altitude_relative,                 ///< PX4 ALTITUDE.altitude_relative
 };
@@ -179,7 +180,7 @@ class MavlinkSink {
   virtual ~MavlinkSink() = default;
   virtual void on_heartbeat(const FcHeartbeat&) {}
   virtual void on_attitude(const AttitudeSample&, AttitudeSource) {}
-  virtual void on_height(const HeightSample&, HeightSource2) {}
+  virtual void on_height(const HeightSample&, FcHeightSource) {}
   virtual void on_pressure(const FcPressure&) {}
   virtual void on_vfr_hud(const FcVfrHud&) {}
   virtual void on_system_time(const FcSystemTime&) {}
@@ -222,7 +223,7 @@ class MavlinkReader {
   [[nodiscard]] std::int64_t map_fc_ns(std::int64_t fc_ns, std::int64_t rx_ns);
 
   MavlinkConfig config_;
-  State* state_;  // parser state, pending candidate bytes, rescan queue; owned
+  std::unique_ptr<State> state_;  // parser state, pending candidate bytes, rescan queue
   TimeSync sync_;
   MavlinkReaderStats stats_;
 };
