@@ -62,8 +62,8 @@ class Writer {
 };
 
 struct UtcParts {
-  char hms[16];   // "hhmmss.ss" or ""
-  char date[8];   // "ddmmyy" or ""
+  char hms[32];   // "hhmmss.ss" or ""
+  char date[32];  // "ddmmyy" or ""
 };
 
 UtcParts utc_parts(std::optional<std::int64_t> utc_ns) noexcept {

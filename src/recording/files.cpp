@@ -128,6 +128,11 @@ void TelemetryCsvWriter::write_height(const HeightSample& s) { write(s.t_ns, nul
 
 void write_telemetry_csv(const std::string& path, const TelemetryLog& log) {
   TelemetryCsvWriter w(path);
+  write_telemetry(w, log);
+  w.close();
+}
+
+void write_telemetry(TelemetryCsvWriter& w, const TelemetryLog& log) {
   std::size_t ia = 0, ih = 0;
   while (ia < log.attitude.size() || ih < log.height.size()) {
     const AttitudeSample* a = ia < log.attitude.size() ? &log.attitude[ia] : nullptr;
@@ -143,7 +148,6 @@ void write_telemetry_csv(const std::string& path, const TelemetryLog& log) {
       ++ih;
     }
   }
-  w.close();
 }
 
 // ------------------------------------------------------------------------------- truth.csv

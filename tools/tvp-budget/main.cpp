@@ -160,9 +160,9 @@ int main(int argc, char** argv) {
     std::printf("\nTable 4  random error sources\n  height_m  attitude_deg  height_error_m  algorithm_px\n");
     for (const Row& r : rows)
       std::printf("  %8.1f  %12.2f  %14.2f  %12.1f\n", r.height_m, in.attitude_deg, r.height_err_in_m, in.algorithm_px);
-    std::printf("\nTable 5  horizontal error from the random sources, m\n  height_m  attitude_m  height_m  algorithm_m\n");
+    std::printf("\nTable 5  horizontal error from the random sources, m\n  height_m  attitude_m  height_err_m  algorithm_m\n");
     for (const Row& r : rows)
-      std::printf("  %8.1f  %10.3f  %8.3f  %11.3f\n", r.height_m, r.attitude_m, r.height_m_err, r.algorithm_m);
+      std::printf("  %8.1f  %10.3f  %12.3f  %11.3f\n", r.height_m, r.attitude_m, r.height_m_err, r.algorithm_m);
     std::printf("\nRoot-sum-square of tables 1-5, m\n  height_m  rss_m\n");
     for (const Row& r : rows) std::printf("  %8.1f  %6.3f\n", r.height_m, r.rss_m);
     return 0;

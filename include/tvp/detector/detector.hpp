@@ -48,10 +48,19 @@ struct DetectorParams {
   /// Minimum local contrast (DN) for a threshold to exist. Lower = finds fainter targets
   /// and labels more ground texture (more candidates, more time).
   int min_contrast_dn = 24;
+  /// Where the threshold sits between the neighbourhood's darkest and brightest value
+  /// (0.5 = midpoint). Lower keeps only clearly dark pixels: the black arrow stays dark,
+  /// ground texture mostly does not (far fewer components), and a target half in shadow
+  /// keeps its shadowed white margin light. Too low erodes blurred small targets.
+  double threshold_fraction = 0.35;
+  /// A pixel is dark when it is at least this far below its threshold, DN. Larger =
+  /// fewer ground-texture components to label and a safer white margin; too large
+  /// erodes low-contrast targets.
+  int dark_margin_dn = 6;
 
   // ---- segmentation prefilters ----
   /// Smallest / largest apparent target side searched, pixels. max 0 = frame height.
-  double min_size_px = 9.0;
+  double min_size_px = 8.0;
   double max_size_px = 0.0;
   /// Bounding-box aspect of a dark component (long/short). The arrow is <= 1.3 at any
   /// rotation; perspective and blur widen it.
@@ -59,9 +68,13 @@ struct DetectorParams {
   /// Dark area / bounding-box area. The arrow is 0.42 (axis-aligned) … 0.61 (45°).
   double min_fill = 0.22;
   double max_fill = 0.90;
-  /// At most this many components (largest first) are matched per frame; bounds the
+  /// Mean depth of a component below its threshold, DN. The arrow is about half the
+  /// target's white−black difference below it; ground texture mostly a few DN. Higher =
+  /// fewer candidates on textured ground, but loses low-contrast (shadowed, hazy) targets.
+  double min_depth_dn = 12.0;
+  /// At most this many components (deepest first) are matched per frame; bounds the
   /// time on heavily textured ground.
-  int max_candidates = 48;
+  int max_candidates = 32;
 
   // ---- matching (eq. 2–4) ----
   /// Template side, pixels. 32 keeps a 10-px target's shape and costs ~700 MACs per
@@ -78,9 +91,13 @@ struct DetectorParams {
   double template_blur_px = 0.7;
   /// Minimum normalised correlation [−1, 1] for a detection. Lower = more detections of
   /// blurred/tilted targets, but ground markings get closer (see README figures).
-  double min_score = 0.70;
+  double min_score = 0.80;
   /// Minimum white−black difference (DN) measured on the candidate.
   int min_target_contrast_dn = 24;
+  /// Candidates whose decimated estimate is below this side (px) are re-segmented at full
+  /// resolution (flood fill in a small window) before refinement: decimation erodes them
+  /// too much to trust their size. Larger = more robust sizes, slightly more time.
+  double full_res_seed_below_px = 48.0;
   /// Centre/size refinement passes (darkness-weighted centroid over the target disc).
   int refine_iterations = 3;
 
@@ -167,18 +184,24 @@ class Detector {
  private:
   struct Run {
     std::int32_t row, c0, c1;  // c1 exclusive, decimated coordinates
+    std::int32_t depth;        // Σ (threshold − value) over the run, DN
+    std::int32_t thr;          // threshold at the run's first pixel, DN
   };
   struct Component {
     std::int64_t area = 0;
+    std::int64_t depth = 0;  // Σ (threshold − value), DN
+    int thr = 0;             // binarisation threshold at its first run, DN
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // inclusive bbox, decimated
   };
 
   void binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int dec);
   int find(int i) noexcept;
   bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
+  bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
   void correlate(Candidate& cand) noexcept;
   double sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept;
 
+  const cv::Mat* frame_ = nullptr;  // frame of the current detect() call
   target::TargetSpec spec_;
   DetectorParams p_;
   int width_ = 0, height_ = 0;
@@ -186,7 +209,8 @@ class Detector {
   // Buffers (sized in the constructor).
   std::vector<std::uint8_t> dec_;   // decimated region, row-major, stride dec_stride_
   int dec_w_ = 0, dec_h_ = 0;
-  std::vector<std::uint8_t> tmin_, tmax_, tthr_, ta_, tb_;  // tile maps
+  std::vector<std::uint8_t> tmin_, tmax_, tthr_, tdone_, trmin_, trmax_;  // tile maps
+  std::vector<std::uint8_t> vmin_, vmax_, thr_dark_row_;  // per-row scratch
   std::vector<std::uint8_t> thr_row_, mask_row_;
   std::vector<Run> runs_;
   std::vector<std::int32_t> parent_, row_start_, comp_of_root_;
@@ -202,6 +226,8 @@ class Detector {
   std::vector<float> sample_;
   std::vector<double> scores_;
 
+  std::vector<std::uint8_t> seed_mask_;  // full-resolution flood-fill window
+  std::vector<std::int32_t> seed_stack_;
   std::vector<Candidate> verified_;
   int n_verified_ = 0;
 

@@ -228,4 +228,36 @@ class MavlinkReader {
   MavlinkReaderStats stats_;
 };
 
+/// The flight controller's side of the link: frames as ArduPilot/PX4 send them. For unit
+/// tests, the fuzz seed corpus, simulation and bench setups without an FC.
+class FcEmulator {
+ public:
+  explicit FcEmulator(std::uint8_t system_id = 1, std::uint8_t component_id = 1);
+  ~FcEmulator();
+  FcEmulator(const FcEmulator&) = delete;
+  FcEmulator& operator=(const FcEmulator&) = delete;
+
+  /// MAVLink 1 framing for the following frames (only for message ids < 256).
+  void set_mavlink1(bool on) noexcept;
+
+  std::size_t heartbeat(std::uint8_t autopilot, std::span<std::uint8_t> out);
+  std::size_t attitude(std::uint32_t time_boot_ms, double roll_rad, double pitch_rad, double yaw_rad,
+                       std::span<std::uint8_t> out);
+  /// q = (w, x, y, z) body → NED
+  std::size_t attitude_quaternion(std::uint32_t time_boot_ms, const std::array<double, 4>& q,
+                                  std::span<std::uint8_t> out);
+  std::size_t global_position_int(std::uint32_t time_boot_ms, double lat_deg, double lon_deg, double alt_msl_m,
+                                  double relative_alt_m, std::span<std::uint8_t> out);
+  std::size_t altitude(std::uint64_t time_usec, double altitude_relative_m, std::span<std::uint8_t> out);
+  std::size_t system_time(std::uint64_t time_unix_usec, std::uint32_t time_boot_ms, std::span<std::uint8_t> out);
+  std::size_t timesync(std::int64_t tc1, std::int64_t ts1, std::span<std::uint8_t> out);
+  std::size_t scaled_pressure(std::uint32_t time_boot_ms, double press_abs_hpa, double temperature_c,
+                              std::span<std::uint8_t> out);
+
+ private:
+  struct State;
+  std::uint8_t system_id_, component_id_;
+  std::unique_ptr<State> state_;
+};
+
 }  // namespace tvp::link

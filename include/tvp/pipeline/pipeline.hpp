@@ -93,6 +93,7 @@ class Pipeline {
   std::int64_t last_t_ns_ = 0;
   double last_height_m_ = 0.0;
   double last_sigma_h_m_ = 0.0, last_sigma_v_m_ = 0.0;
+  HeightSource last_source_ = HeightSource::none;
 };
 
 /// Smoother and telemetry parameters from the configuration (units converted).

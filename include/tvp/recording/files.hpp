@@ -43,6 +43,10 @@ TelemetryLog parse_telemetry_csv(const CsvTable& table);
 /// Merges the two streams in time order; samples of both streams at the same t_ns share a row.
 void write_telemetry_csv(const std::string& path, const TelemetryLog& log);
 
+class TelemetryCsvWriter;
+/// Writes a whole log through a streaming writer (same rows as write_telemetry_csv).
+void write_telemetry(TelemetryCsvWriter& writer, const TelemetryLog& log);
+
 /// Streaming telemetry writer (the daemon records as samples arrive).
 class TelemetryCsvWriter {
  public:

@@ -1,0 +1,53 @@
+#pragma once
+// termios serial port (hardware edge; the protocol code in tvp::link never sees it).
+// Raw 8N1, optional RTS/CTS, opened O_NONBLOCK|O_NOCTTY with an exclusive lock (TIOCEXCL,
+// plus flock so that cooperating root processes are excluded too).
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <sys/types.h>
+
+namespace tvp::serial {
+
+/// `[outputs.<name>]` serial settings.
+struct SerialConfig {
+  std::string device;   ///< e.g. /dev/ttyS1, /dev/ttyUSB0, /dev/serial/by-id/…
+  int baud = 115200;    ///< one of the kernel's standard rates, 1200 … 4000000
+  bool rtscts = false;  ///< hardware flow control
+};
+
+/// True if the kernel has a termios constant for this rate.
+bool baud_supported(int baud) noexcept;
+/// Throws std::invalid_argument naming the key (outputs.<section>.device/baud).
+void validate(const SerialConfig& config, const std::string& section);
+
+class SerialPort {
+ public:
+  /// Opens and configures the port; throws std::system_error whose message names the
+  /// device and the step that failed (open, lock, tcsetattr …) with a hint.
+  explicit SerialPort(const SerialConfig& config);
+  ~SerialPort();
+  SerialPort(SerialPort&& other) noexcept;
+  SerialPort& operator=(SerialPort&& other) noexcept;
+  SerialPort(const SerialPort&) = delete;
+  SerialPort& operator=(const SerialPort&) = delete;
+
+  [[nodiscard]] int fd() const noexcept { return fd_; }
+  [[nodiscard]] const std::string& device() const noexcept { return device_; }
+
+  /// Writes as much as the kernel takes now. Returns bytes written (0 if it would block);
+  /// −errno on error (EINTR is retried). Never blocks.
+  ssize_t write_some(std::span<const std::uint8_t> data) noexcept;
+  /// Reads what is available. Returns bytes read (0 if nothing is available), −errno on
+  /// error (−EIO when the other end is gone, e.g. a closed pty master). A hung-up line may
+  /// also read 0 while poll() reports it readable: the caller treats that as EOF.
+  ssize_t read_some(std::span<std::uint8_t> buffer) noexcept;
+
+ private:
+  int fd_ = -1;
+  std::string device_;
+};
+
+}  // namespace tvp::serial

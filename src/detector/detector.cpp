@@ -1,0 +1,909 @@
+#include "tvp/detector/detector.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+namespace tvp::detector {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+constexpr double kPi = std::numbers::pi;
+
+// Radius (units of the target side) of the disc over which centre, size and correlation
+// are measured. The arrow reaches 0.40 (shaft corners), the extent 0.5 (edge midpoints):
+// 0.44 keeps the disc on the white margin under blur and ±30° tilt.
+constexpr double kDiscRadius = 0.44;
+// Outer radius of the correlation mask, units of the side (inside the extent).
+constexpr double kMaskOuter = 0.46;
+// Largest side/decimated-bbox ratio of the arrow: its bounding box is 0.76 of the side
+// axis-aligned and 0.63 at 45°; 0.70 is the middle, refinement fixes the rest.
+constexpr double kBboxToSide = 1.0 / 0.70;
+// Flood-fill window side for full-resolution seeding, px (covers 1.5× a 48-px target at
+// the default full_res_seed_below_px; larger seeds are clipped to it).
+constexpr int kSeedWindow = 160;
+// Step of the centroid pass for large targets: about this many samples across the side.
+constexpr double kRefineSamplesAcross = 120.0;
+
+double wrap_pi(double a) {
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
+  return a;
+}
+
+void require(bool ok, const char* name, const std::string& why) {
+  if (!ok) throw std::invalid_argument(std::string("detector parameter ") + name + ": " + why);
+}
+
+}  // namespace
+
+Detector::Detector(const target::TargetSpec& spec, const DetectorParams& params, int width_px,
+                   int height_px)
+    : spec_(spec), p_(params), width_(width_px), height_(height_px) {
+  target::validate(spec_);
+  require(width_px >= 16 && height_px >= 16, "frame size", "must be at least 16×16 px");
+  require(p_.decimate == 1 || p_.decimate == 2 || p_.decimate == 4 || p_.decimate == 8,
+          "decimate", "must be 1, 2, 4 or 8");
+  require(p_.tile_px >= 2 && p_.tile_px <= 64, "tile_px", "must be in [2, 64]");
+  for (int r : p_.reach_tiles) require(r >= 0 && r <= 64, "reach_tiles", "each must be in [0, 64]");
+  require(p_.threshold_fraction > 0.05 && p_.threshold_fraction < 0.95, "threshold_fraction", "must be in (0.05, 0.95)");
+  require(p_.min_contrast_dn >= 1 && p_.min_contrast_dn <= 255, "min_contrast_dn", "must be in [1, 255]");
+  require(p_.min_size_px >= 4.0, "min_size_px", "must be >= 4");
+  require(p_.max_aspect >= 1.0, "max_aspect", "must be >= 1");
+  require(p_.min_fill >= 0.0 && p_.max_fill <= 1.0 && p_.min_fill < p_.max_fill, "min_fill/max_fill",
+          "need 0 <= min_fill < max_fill <= 1");
+  require(p_.max_candidates >= 1 && p_.max_candidates <= 1024, "max_candidates", "must be in [1, 1024]");
+  require(p_.template_px >= 8 && p_.template_px <= 128, "template_px", "must be in [8, 128]");
+  require(p_.angle_step_deg > 0.05 && p_.angle_step_deg <= 30.0, "angle_step_deg", "must be in (0.05, 30]");
+  require(p_.coarse_step_deg >= p_.angle_step_deg && p_.coarse_step_deg <= 45.0, "coarse_step_deg",
+          "must be in [angle_step_deg, 45]");
+  require(p_.min_score > 0.0 && p_.min_score < 1.0, "min_score", "must be in (0, 1)");
+  require(p_.refine_iterations >= 1 && p_.refine_iterations <= 10, "refine_iterations", "must be in [1, 10]");
+  require(p_.track_roi_scale >= 1.0, "track_roi_scale", "must be >= 1");
+  require(p_.grow_factor > 1.0, "grow_factor", "must be > 1");
+  require(p_.track_min_dec_px >= 8, "track_min_dec_px", "must be >= 8");
+  require(p_.max_track_decimate >= 1 && p_.max_track_decimate <= 16, "max_track_decimate", "must be in [1, 16]");
+  require(p_.switch_hysteresis >= 0.0 && p_.switch_hysteresis < 1.0, "switch_hysteresis", "must be in [0, 1)");
+  require(p_.thresh_val_px2_per_m > 0.0, "thresh_val_px2_per_m", "must be > 0");
+  if (p_.max_size_px <= 0.0) p_.max_size_px = static_cast<double>(std::max(width_px, height_px));
+
+  // Worst-case buffers: the decimated region never exceeds the full frame at p_.decimate
+  // (tracking raises its decimation if it would).
+  const std::size_t dec_cap = static_cast<std::size_t>(width_px / p_.decimate + 1) *
+                              static_cast<std::size_t>(height_px / p_.decimate + 1);
+  dec_.assign(dec_cap, 0);
+  const std::size_t tiles = static_cast<std::size_t>(width_px / p_.tile_px + 2) *
+                            static_cast<std::size_t>(height_px / p_.tile_px + 2);
+  tmin_.assign(tiles, 0);
+  tmax_.assign(tiles, 0);
+  tthr_.assign(tiles, 0);
+  tdone_.assign(tiles, 0);
+  trmin_.assign(tiles, 0);
+  trmax_.assign(tiles, 0);
+  thr_row_.assign(static_cast<std::size_t>(width_px) + 8, 0);
+  thr_dark_row_.assign(static_cast<std::size_t>(width_px) + 8, 0);
+  vmin_.assign(static_cast<std::size_t>(width_px) + 8, 0);
+  vmax_.assign(static_cast<std::size_t>(width_px) * 2 + 16, 0);
+  mask_row_.assign(static_cast<std::size_t>(width_px) + 8, 0);
+  const std::size_t run_cap = dec_cap / 2 + static_cast<std::size_t>(height_px) + 16;
+  runs_.resize(run_cap);
+  parent_.resize(run_cap);
+  comp_of_root_.assign(run_cap, -1);
+  comps_.resize(run_cap);
+  row_start_.resize(static_cast<std::size_t>(height_px) + 2);
+  cand_idx_.resize(run_cap);
+  verified_.resize(static_cast<std::size_t>(p_.max_candidates));
+  {
+    const int win = kSeedWindow;
+    seed_mask_.assign(static_cast<std::size_t>(win * win), 0);
+    seed_stack_.assign(static_cast<std::size_t>(win * win), 0);
+  }
+
+  // Template bank (eq. 3–4). Mask: the annulus between the nested small target (half
+  // diagonal of its extent plus one template pixel of blur) and kMaskOuter, so that one
+  // bank serves both targets and never sees the ground.
+  const int n = p_.template_px;
+  const double r_in = std::sqrt(0.5) * spec_.small_size_m / spec_.big_size_m + 1.0 / n;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const double u = (j + 0.5) / n - 0.5, v = (i + 0.5) / n - 0.5;
+      const double r = std::hypot(u, v);
+      if (r >= r_in && r <= kMaskOuter) {
+        mask_u_.push_back(static_cast<float>(u));
+        mask_v_.push_back(static_cast<float>(v));
+      }
+    }
+  }
+  mask_n_ = static_cast<int>(mask_u_.size());
+  n_angles_ = static_cast<int>(std::lround(360.0 / p_.angle_step_deg));
+  bank_.resize(static_cast<std::size_t>(n_angles_) * static_cast<std::size_t>(mask_n_));
+  sample_.resize(static_cast<std::size_t>(mask_n_));
+  scores_.resize(static_cast<std::size_t>(n_angles_));
+  cv::Mat raster(n, n, CV_32F);
+  constexpr int ss = 4;
+  for (int k = 0; k < n_angles_; ++k) {
+    const double th = 2 * kPi * k / n_angles_;
+    const double ct = std::cos(th), st = std::sin(th);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        double acc = 0;
+        for (int a = 0; a < ss; ++a) {
+          for (int b = 0; b < ss; ++b) {
+            const double dx = (j + (b + 0.5) / ss) / n - 0.5;
+            const double dy = (i + (a + 0.5) / ss) / n - 0.5;
+            // Image offset (dx right, dy down) → pattern coordinates for an arrow whose
+            // up points at angle th clockwise from image up.
+            const double pu = dx * ct + dy * st;
+            const double pv = dx * st - dy * ct;
+            acc += target::unit_arrow_dark(pu, pv) ? 0.0 : 1.0;
+          }
+        }
+        raster.at<float>(i, j) = static_cast<float>(acc / (ss * ss));
+      }
+    }
+    if (p_.template_blur_px > 0) cv::GaussianBlur(raster, raster, cv::Size(0, 0), p_.template_blur_px);
+    float* t = &bank_[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
+    double mean = 0;
+    for (int m = 0; m < mask_n_; ++m) {
+      const int j = static_cast<int>(std::lround((mask_u_[m] + 0.5) * n - 0.5));
+      const int i = static_cast<int>(std::lround((mask_v_[m] + 0.5) * n - 0.5));
+      t[m] = raster.at<float>(i, j);
+      mean += t[m];
+    }
+    mean /= mask_n_;
+    double var = 0;
+    for (int m = 0; m < mask_n_; ++m) var += (t[m] - mean) * (t[m] - mean);
+    const double sd = std::sqrt(var / mask_n_);
+    for (int m = 0; m < mask_n_; ++m) t[m] = static_cast<float>((t[m] - mean) / sd);
+  }
+  reset();
+}
+
+void Detector::reset() {
+  locked_ = false;
+  last_found_ = false;
+  last_kind_ = TargetKind::none;
+  last_c_.setZero();
+  vel_.setZero();
+  last_size_ = 0;
+  last_white_ = last_black_ = 0;
+  grow_side_ = 0;
+  frames_since_found_ = 0;
+  use_small_ = false;
+  n_verified_ = 0;
+  det_ = Detection{};
+}
+
+int Detector::find(int i) noexcept {
+  while (parent_[static_cast<std::size_t>(i)] != i) {
+    auto& pi = parent_[static_cast<std::size_t>(i)];
+    pi = parent_[static_cast<std::size_t>(pi)];  // path halving
+    i = pi;
+  }
+  return i;
+}
+
+// Max-decimation, threshold map, dark runs and their connected components (4-connected),
+// all on the decimated search region. Decimated pixel (xd, yd) covers full-resolution
+// pixels roi.x + xd·dec … + dec − 1.
+void Detector::binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int dec) {
+  const auto t0 = Clock::now();
+  dec_w_ = roi.width / dec;
+  dec_h_ = roi.height / dec;
+  const int w = dec_w_, h = dec_h_;
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* out = &dec_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w)];
+    const std::uint8_t* r0 = grey.ptr<std::uint8_t>(roi.y + y * dec) + roi.x;
+    if (dec == 1) {
+      std::copy(r0, r0 + w, out);
+      continue;
+    }
+    // Vertical max of the dec rows (vectorises), then the horizontal max of each group.
+    std::uint8_t* v = vmax_.data();
+    std::copy(r0, r0 + w * dec, v);
+    for (int k = 1; k < dec; ++k) {
+      const std::uint8_t* r = grey.ptr<std::uint8_t>(roi.y + y * dec + k) + roi.x;
+      for (int x = 0; x < w * dec; ++x) v[x] = std::max(v[x], r[x]);
+    }
+    if (dec == 2) {
+      for (int x = 0; x < w; ++x) out[x] = std::max(v[2 * x], v[2 * x + 1]);
+    } else {
+      for (int x = 0; x < w; ++x) {
+        std::uint8_t m = v[x * dec];
+        for (int q = 1; q < dec; ++q) m = std::max(m, v[x * dec + q]);
+        out[x] = m;
+      }
+    }
+  }
+
+  // Tile minima and maxima: vertical min/max over the tile's rows, then per tile.
+  const int T = p_.tile_px;
+  const int tw = (w + T - 1) / T, th = (h + T - 1) / T;
+  for (int ty = 0; ty < th; ++ty) {
+    const int y0 = ty * T, y1 = std::min(h, y0 + T);
+    std::uint8_t* vn = vmin_.data();
+    std::uint8_t* vx = vmax_.data();
+    const std::uint8_t* first = &dec_[static_cast<std::size_t>(y0) * static_cast<std::size_t>(w)];
+    std::copy(first, first + w, vn);
+    std::copy(first, first + w, vx);
+    for (int y = y0 + 1; y < y1; ++y) {
+      const std::uint8_t* row = &dec_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w)];
+      for (int x = 0; x < w; ++x) {
+        vn[x] = std::min(vn[x], row[x]);
+        vx[x] = std::max(vx[x], row[x]);
+      }
+    }
+    std::uint8_t* mn = &tmin_[static_cast<std::size_t>(ty * tw)];
+    std::uint8_t* mx = &tmax_[static_cast<std::size_t>(ty * tw)];
+    for (int tx = 0; tx < tw; ++tx) {
+      const int x0 = tx * T, x1 = std::min(w, x0 + T);
+      std::uint8_t lo = 255, hi = 0;
+      for (int x = x0; x < x1; ++x) {
+        lo = std::min(lo, vn[x]);
+        hi = std::max(hi, vx[x]);
+      }
+      mn[tx] = lo;
+      mx[tx] = hi;
+    }
+  }
+
+  const std::size_t nt = static_cast<std::size_t>(tw * th);
+  const auto nt_d = static_cast<std::ptrdiff_t>(nt);
+  const bool use_learned = p_.threshold_mode == ThresholdMode::learned && locked_ &&
+                           last_white_ - last_black_ >= p_.min_contrast_dn;
+  if (p_.threshold_mode == ThresholdMode::otsu) {
+    std::array<int, 256> hist{};
+    for (int i = 0; i < w * h; ++i) ++hist[dec_[static_cast<std::size_t>(i)]];
+    const double total = static_cast<double>(w) * h;
+    double sum_all = 0;
+    for (int i = 0; i < 256; ++i) sum_all += i * static_cast<double>(hist[static_cast<std::size_t>(i)]);
+    double wb = 0, sb = 0, best = -1;
+    int best_t = 0;
+    for (int t = 0; t < 256; ++t) {
+      wb += hist[static_cast<std::size_t>(t)];
+      if (wb == 0) continue;
+      const double wf = total - wb;
+      if (wf == 0) break;
+      sb += t * static_cast<double>(hist[static_cast<std::size_t>(t)]);
+      const double mb = sb / wb, mf = (sum_all - sb) / wf;
+      const double between = wb * wf * (mb - mf) * (mb - mf);
+      if (between > best) {
+        best = between;
+        best_t = t;
+      }
+    }
+    // "dark" = value <= best_t.
+    std::fill(tthr_.begin(), tthr_.begin() + nt_d, static_cast<std::uint8_t>(std::min(255, best_t + 1)));
+  } else if (use_learned) {
+    const int thr = static_cast<int>(std::lround(0.5 * (last_white_ + last_black_)));
+    std::fill(tthr_.begin(), tthr_.begin() + nt_d, static_cast<std::uint8_t>(std::clamp(thr, 1, 255)));
+  } else {
+    std::fill(tthr_.begin(), tthr_.begin() + nt_d, std::uint8_t{0});
+    std::fill(tdone_.begin(), tdone_.begin() + nt_d, std::uint8_t{0});
+    int remaining = static_cast<int>(nt);
+    for (int r : p_.reach_tiles) {
+      if (remaining == 0) break;
+      // Separable min/max filter of radius r tiles: rows, then columns for undecided tiles.
+      for (int ty = 0; ty < th; ++ty) {
+        const std::uint8_t* mn = &tmin_[static_cast<std::size_t>(ty * tw)];
+        const std::uint8_t* mx = &tmax_[static_cast<std::size_t>(ty * tw)];
+        std::uint8_t* rn = &trmin_[static_cast<std::size_t>(ty * tw)];
+        std::uint8_t* rx = &trmax_[static_cast<std::size_t>(ty * tw)];
+        for (int tx = 0; tx < tw; ++tx) {
+          std::uint8_t lo = 255, hi = 0;
+          for (int xx = std::max(0, tx - r); xx <= std::min(tw - 1, tx + r); ++xx) {
+            lo = std::min(lo, mn[xx]);
+            hi = std::max(hi, mx[xx]);
+          }
+          rn[tx] = lo;
+          rx[tx] = hi;
+        }
+      }
+      for (int ty = 0; ty < th; ++ty) {
+        for (int tx = 0; tx < tw; ++tx) {
+          const std::size_t i = static_cast<std::size_t>(ty * tw + tx);
+          if (tdone_[i]) continue;
+          int lo = 255, hi = 0;
+          for (int yy = std::max(0, ty - r); yy <= std::min(th - 1, ty + r); ++yy) {
+            lo = std::min<int>(lo, trmin_[static_cast<std::size_t>(yy * tw + tx)]);
+            hi = std::max<int>(hi, trmax_[static_cast<std::size_t>(yy * tw + tx)]);
+          }
+          if (hi - lo >= p_.min_contrast_dn) {
+            tthr_[i] = static_cast<std::uint8_t>(std::lround(lo + p_.threshold_fraction * (hi - lo)));
+            tdone_[i] = 1;
+            --remaining;
+          }
+        }
+      }
+    }
+  }
+  det_.timings.binarise_ms += ms_since(t0);
+
+  // Dark runs per row, then union-find between overlapping runs of adjacent rows.
+  const auto t1 = Clock::now();
+  n_runs_ = 0;
+  runs_truncated_ = false;
+  const int run_cap = static_cast<int>(runs_.size());
+  int prev_tile_row = -1;
+  for (int y = 0; y < h; ++y) {
+    row_start_[static_cast<std::size_t>(y)] = n_runs_;
+    if (y / T != prev_tile_row) {
+      prev_tile_row = y / T;
+      const std::uint8_t* tr = &tthr_[static_cast<std::size_t>(prev_tile_row * tw)];
+      // Dark = at least dark_margin_dn below the threshold: shallow texture blobs vanish
+      // (fewer runs to label) and the white margin around the arrow is kept.
+      const int margin = p_.dark_margin_dn;
+      for (int x = 0; x < w; ++x) {
+        const std::uint8_t t = tr[x / T];
+        thr_row_[static_cast<std::size_t>(x)] = t;
+        thr_dark_row_[static_cast<std::size_t>(x)] = static_cast<std::uint8_t>(std::max(0, t - margin));
+      }
+    }
+    const std::uint8_t* row = &dec_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w)];
+    std::uint8_t* m = mask_row_.data();
+    const std::uint8_t* td = thr_dark_row_.data();
+    for (int x = 0; x < w; ++x) m[x] = row[x] < td[x] ? 1 : 0;
+    m[w] = 0;
+    int x = 0;
+    while (x < w) {
+      // Skip 8 light pixels at a time.
+      while (x + 8 <= w) {
+        std::uint64_t word;
+        std::copy(m + x, m + x + 8, reinterpret_cast<std::uint8_t*>(&word));
+        if (word != 0) break;
+        x += 8;
+      }
+      while (x < w && !m[x]) ++x;
+      if (x >= w) break;
+      const int c0 = x;
+      std::int32_t depth = 0;
+      while (m[x]) {
+        depth += thr_row_[static_cast<std::size_t>(x)] - row[x];
+        ++x;
+      }
+      if (n_runs_ >= run_cap) {
+        runs_truncated_ = true;
+        break;
+      }
+      runs_[static_cast<std::size_t>(n_runs_)] = Run{y, c0, x, depth, thr_dark_row_[static_cast<std::size_t>(c0)]};
+      parent_[static_cast<std::size_t>(n_runs_)] = n_runs_;
+      ++n_runs_;
+    }
+    if (y > 0) {
+      int a = row_start_[static_cast<std::size_t>(y - 1)], a_end = row_start_[static_cast<std::size_t>(y)];
+      int b = row_start_[static_cast<std::size_t>(y)];
+      const int b_end = n_runs_;
+      while (a < a_end && b < b_end) {
+        const Run& ra = runs_[static_cast<std::size_t>(a)];
+        const Run& rb = runs_[static_cast<std::size_t>(b)];
+        if (ra.c0 < rb.c1 && rb.c0 < ra.c1) {
+          const int pa = find(a), pb = find(b);
+          if (pa != pb) parent_[static_cast<std::size_t>(std::max(pa, pb))] = std::min(pa, pb);
+        }
+        if (ra.c1 < rb.c1) ++a; else ++b;
+      }
+    }
+    if (runs_truncated_) break;
+  }
+  row_start_[static_cast<std::size_t>(h)] = n_runs_;
+
+  n_comps_ = 0;
+  for (int i = 0; i < n_runs_; ++i) {
+    const int root = find(i);
+    int& ci = comp_of_root_[static_cast<std::size_t>(root)];
+    const Run& r = runs_[static_cast<std::size_t>(i)];
+    if (ci < 0) {
+      ci = n_comps_++;
+      comps_[static_cast<std::size_t>(ci)] = Component{0, 0, r.thr, r.c0, r.row, r.c1 - 1, r.row};
+    }
+    Component& c = comps_[static_cast<std::size_t>(ci)];
+    c.area += r.c1 - r.c0;
+    c.depth += r.depth;
+    c.x0 = std::min(c.x0, r.c0);
+    c.x1 = std::max(c.x1, r.c1 - 1);
+    c.y1 = std::max(c.y1, r.row);
+  }
+  for (int i = 0; i < n_runs_; ++i) comp_of_root_[static_cast<std::size_t>(find(i))] = -1;
+  det_.timings.components = n_comps_;
+  det_.timings.segment_ms += ms_since(t1);
+}
+
+double Detector::sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept {
+  x = std::clamp(x, 0.0, width_ - 1.001);
+  y = std::clamp(y, 0.0, height_ - 1.001);
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double fx = x - x0, fy = y - y0;
+  const std::uint8_t* r0 = grey.ptr<std::uint8_t>(y0) + x0;
+  const std::uint8_t* r1 = grey.ptr<std::uint8_t>(y0 + 1) + x0;
+  return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+}
+
+// Full-resolution re-segmentation of a small candidate: flood fill (4-connected) of the
+// pixels below the candidate's threshold from the darkest pixel near its centre, inside a
+// window of 1.6× the estimated side. The white margin stops the fill; a fill that reaches
+// the window border has merged with the ground and is rejected.
+bool Detector::seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s) {
+  const int half = std::min(kSeedWindow / 2 - 1, static_cast<int>(std::ceil(0.8 * s)) + 2);
+  const int x0 = static_cast<int>(std::lround(c.x())) - half, y0 = static_cast<int>(std::lround(c.y())) - half;
+  const int side = 2 * half + 1;
+  if (x0 < 0 || y0 < 0 || x0 + side > width_ || y0 + side > height_) return false;
+  // Seed: darkest pixel within ±0.2 s of the estimate.
+  const int r_seed = std::max(1, static_cast<int>(0.2 * s));
+  int best = 256, sx = half, sy = half;
+  for (int dy = -r_seed; dy <= r_seed; ++dy) {
+    const std::uint8_t* row = grey.ptr<std::uint8_t>(y0 + half + dy) + x0;
+    for (int dx = -r_seed; dx <= r_seed; ++dx) {
+      if (row[half + dx] < best) {
+        best = row[half + dx];
+        sx = half + dx;
+        sy = half + dy;
+      }
+    }
+  }
+  if (best >= thr) return false;
+  for (int y = 0; y < side; ++y) {
+    const std::uint8_t* row = grey.ptr<std::uint8_t>(y0 + y) + x0;
+    std::uint8_t* m = &seed_mask_[static_cast<std::size_t>(y * side)];
+    for (int x = 0; x < side; ++x) m[x] = row[x] < thr ? 1 : 0;
+  }
+  int top = 0;
+  seed_stack_[static_cast<std::size_t>(top++)] = sy * side + sx;
+  seed_mask_[static_cast<std::size_t>(sy * side + sx)] = 2;
+  std::int64_t n = 0, mx = 0, my = 0;
+  while (top > 0) {
+    const int idx = seed_stack_[static_cast<std::size_t>(--top)];
+    const int x = idx % side, y = idx / side;
+    if (x == 0 || y == 0 || x == side - 1 || y == side - 1) return false;
+    ++n;
+    mx += x;
+    my += y;
+    for (const int nb : {idx - 1, idx + 1, idx - side, idx + side}) {
+      if (seed_mask_[static_cast<std::size_t>(nb)] == 1) {
+        seed_mask_[static_cast<std::size_t>(nb)] = 2;
+        seed_stack_[static_cast<std::size_t>(top++)] = nb;
+      }
+    }
+  }
+  if (n < 4) return false;
+  c = Eigen::Vector2d(x0 + static_cast<double>(mx) / n, y0 + static_cast<double>(my) / n);
+  s = std::sqrt(static_cast<double>(n) / target::kDarkAreaFraction);
+  return true;
+}
+
+// Darkness-weighted centroid and area over the disc of radius kDiscRadius·s. The arrow's
+// dark mass is centred on the extent's centre by design (target.hpp), so the centroid of
+// (white − I) is the centre; the mass / (white − black) is the dark area = f·side².
+bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out) {
+  const double f = target::kDarkAreaFraction;
+  double white = 0, black = 0;
+  for (int it = 0; it < p_.refine_iterations; ++it) {
+    const double rd = kDiscRadius * s;
+    if (c.x() - rd < 0 || c.y() - rd < 0 || c.x() + rd > width_ - 1 || c.y() + rd > height_ - 1) {
+      return false;
+    }
+    const int st = std::max(1, static_cast<int>(s / kRefineSamplesAcross));
+    std::array<std::int32_t, 256> hist{};
+    std::int64_t n = 0, sx = 0, sy = 0, si = 0, six = 0, siy = 0;
+    const int y_lo = static_cast<int>(std::ceil(c.y() - rd)), y_hi = static_cast<int>(std::floor(c.y() + rd));
+    for (int y = y_lo; y <= y_hi; y += st) {
+      const double dy = y - c.y();
+      const double hc = std::sqrt(std::max(0.0, rd * rd - dy * dy));
+      const int x_lo = static_cast<int>(std::ceil(c.x() - hc)), x_hi = static_cast<int>(std::floor(c.x() + hc));
+      if (x_hi < x_lo) continue;
+      const std::uint8_t* row = grey.ptr<std::uint8_t>(y);
+      std::int64_t rn = 0, rsx = 0, rsi = 0, rsix = 0;
+      for (int x = x_lo; x <= x_hi; x += st) {
+        const int v = row[x];
+        ++hist[static_cast<std::size_t>(v)];
+        ++rn;
+        rsx += x;
+        rsi += v;
+        rsix += static_cast<std::int64_t>(v) * x;
+      }
+      n += rn;
+      sx += rsx;
+      sy += rn * y;
+      si += rsi;
+      six += rsix;
+      siy += rsi * y;
+    }
+    if (n < 16) {
+#ifdef TVP_DETECTOR_DEBUG
+      std::fprintf(stderr, "    n %ld\n", static_cast<long>(n));
+#endif
+      return false;
+    }
+    // Levels: medians of the expected dark and white populations of the disc.
+    const double dark_frac = std::clamp(f / (kPi * kDiscRadius * kDiscRadius), 0.05, 0.95);
+    const auto rank_value = [&](double rank) {
+      std::int64_t acc = 0;
+      for (int v = 0; v < 256; ++v) {
+        acc += hist[static_cast<std::size_t>(v)];
+        if (static_cast<double>(acc) > rank) return static_cast<double>(v);
+      }
+      return 255.0;
+    };
+    black = rank_value(0.5 * dark_frac * static_cast<double>(n));
+    white = rank_value(static_cast<double>(n) - 0.5 * (1.0 - dark_frac) * static_cast<double>(n));
+    if (white - black < p_.min_target_contrast_dn) return false;
+    const double mass = white * static_cast<double>(n) - static_cast<double>(si);
+    if (mass <= 0) return false;
+    const double mx = (white * static_cast<double>(sx) - static_cast<double>(six)) / mass;
+    const double my = (white * static_cast<double>(sy) - static_cast<double>(siy)) / mass;
+    const double area = mass * st * st / (white - black);
+    const double s_new = std::sqrt(area / f);
+#ifdef TVP_DETECTOR_DEBUG
+    std::fprintf(stderr, "    it %d c %.2f %.2f s %.2f -> %.2f %.2f %.2f W %.0f K %.0f n %ld\n", it, c.x(), c.y(), s, mx, my, s_new, white, black, static_cast<long>(n));
+#endif
+    if (!std::isfinite(mx) || !std::isfinite(my) || !(s_new > 0)) return false;
+    c = Eigen::Vector2d(mx, my);
+    s = s_new;
+  }
+  if (s < p_.min_size_px || s > p_.max_size_px) return false;
+  if (c.x() - kDiscRadius * s < 0 || c.y() - kDiscRadius * s < 0 ||
+      c.x() + kDiscRadius * s > width_ - 1 || c.y() + kDiscRadius * s > height_ - 1) {
+    return false;
+  }
+  out.center_px = c;
+  out.size_px = s;
+  out.white = white;
+  out.black = black;
+  // Nest check: the big target carries the small one's white square at its centre; a
+  // genuine small target is dark there. Meaningful once the nest spans a few pixels.
+  const double nest = s * spec_.small_size_m / spec_.big_size_m;
+  out.nest_visible = false;
+  if (nest >= 4.0) {
+    double acc = 0;
+    int cnt = 0;
+    for (int a = -2; a <= 2; ++a) {
+      for (int b = -2; b <= 2; ++b) {
+        acc += sample_bilinear(grey, c.x() + 0.18 * nest * b, c.y() + 0.18 * nest * a);
+        ++cnt;
+      }
+    }
+    out.nest_visible = acc / cnt > 0.5 * (white + black);
+  }
+  return true;
+}
+
+// Resample the candidate's disc to the template grid, normalise (eq. 2) and correlate with
+// the rotated bank (eq. 3–4): coarse pass, then the neighbouring rotations, then a parabola.
+void Detector::correlate(Candidate& cand) noexcept {
+  const double s = cand.size_px;
+  const int n = p_.template_px;
+  const double px = s / n;
+  // Supersampling per template pixel: enough to average a large target's cell (anti-
+  // aliasing); capped at 3×3 since the templates are blurred anyway.
+  const int ss = std::clamp(static_cast<int>(std::ceil(px / 3.0)), 1, 3);
+  const double sub = px / ss;
+  const double off0 = -0.5 * px + 0.5 * sub;
+  const double cx = cand.center_px.x(), cy = cand.center_px.y();
+  double sum = 0, sum2 = 0;
+  for (int m = 0; m < mask_n_; ++m) {
+    const double bx = cx + mask_u_[static_cast<std::size_t>(m)] * s + off0;
+    const double by = cy + mask_v_[static_cast<std::size_t>(m)] * s + off0;
+    double acc = 0;
+    for (int a = 0; a < ss; ++a) {
+      for (int b = 0; b < ss; ++b) acc += sample_bilinear(*frame_, bx + b * sub, by + a * sub);
+    }
+    const double v = acc / (ss * ss);
+    sample_[static_cast<std::size_t>(m)] = static_cast<float>(v);
+    sum += v;
+    sum2 += v * v;
+  }
+  const double mean = sum / mask_n_;
+  const double var = sum2 / mask_n_ - mean * mean;
+  cand.score = -1;
+  if (var <= 1e-6) return;
+  const float inv_sd = static_cast<float>(1.0 / std::sqrt(var));
+  const float fmean = static_cast<float>(mean);
+  for (int m = 0; m < mask_n_; ++m) {
+    sample_[static_cast<std::size_t>(m)] = (sample_[static_cast<std::size_t>(m)] - fmean) * inv_sd;
+  }
+  const auto score_at = [&](int k) {
+    k = ((k % n_angles_) + n_angles_) % n_angles_;
+    const float* t = &bank_[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
+    const float* f = sample_.data();
+    float a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
+    int m = 0;
+    for (; m + 8 <= mask_n_; m += 8) {
+      a0 += f[m] * t[m];
+      a1 += f[m + 1] * t[m + 1];
+      a2 += f[m + 2] * t[m + 2];
+      a3 += f[m + 3] * t[m + 3];
+      a4 += f[m + 4] * t[m + 4];
+      a5 += f[m + 5] * t[m + 5];
+      a6 += f[m + 6] * t[m + 6];
+      a7 += f[m + 7] * t[m + 7];
+    }
+    for (; m < mask_n_; ++m) a0 += f[m] * t[m];
+    const double r = static_cast<double>((a0 + a1) + (a2 + a3) + (a4 + a5) + (a6 + a7)) / mask_n_;
+    scores_[static_cast<std::size_t>(k)] = r;
+    return r;
+  };
+  const int coarse = std::max(1, static_cast<int>(std::lround(p_.coarse_step_deg / p_.angle_step_deg)));
+  int best_k = 0;
+  double best = -2;
+  for (int k = 0; k < n_angles_; k += coarse) {
+    const double r = score_at(k);
+    if (r > best) {
+      best = r;
+      best_k = k;
+    }
+  }
+  // Hopeless candidates (ground texture) stop after the coarse pass.
+  if (best < p_.min_score - 0.25) {
+    cand.score = best;
+    return;
+  }
+  const int centre_k = best_k;
+  for (int d = -coarse + 1; d < coarse; ++d) {
+    if (d == 0) continue;
+    const double r = score_at(centre_k + d);
+    if (r > best) {
+      best = r;
+      best_k = centre_k + d;
+    }
+  }
+  const double sm = score_at(best_k - 1), sp = score_at(best_k + 1);
+  const double denom = sm - 2 * best + sp;
+  const double delta = denom < 0 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5) : 0.0;
+  cand.angle_rad = wrap_pi((best_k + delta) * 2 * kPi / n_angles_);
+  cand.score = std::min(1.0, best - 0.25 * (sm - sp) * delta);
+}
+
+const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
+  const auto t_start = Clock::now();
+  if (grey.type() != CV_8UC1 || grey.cols != width_ || grey.rows != height_) {
+    throw std::invalid_argument("Detector::detect: expected a " + std::to_string(width_) + "×" +
+                                std::to_string(height_) + " CV_8UC1 frame");
+  }
+  frame_ = &grey;
+  det_.timings = StageTimings{};
+  const double ratio_bs = spec_.big_size_m / spec_.small_size_m;
+  const bool have_h = height_hint_m > 0 && p_.fx_px > 0;
+
+  // ---- search region (§3.2.4–3.2.5) ----
+  cv::Rect region(0, 0, width_, height_);
+  SearchMode mode = SearchMode::full;
+  int dec = p_.decimate;
+  if (locked_) {
+    const double s_big = last_kind_ == TargetKind::big ? last_size_ : last_size_ * ratio_bs;
+    const double s_small = s_big / ratio_bs;
+    const Eigen::Vector2d c = last_c_ + vel_;
+    const bool big_fits = c.x() - 0.5 * s_big >= 0 && c.y() - 0.5 * s_big >= 0 &&
+                          c.x() + 0.5 * s_big <= width_ - 1 && c.y() + 0.5 * s_big <= height_ - 1;
+    const double s_roi = (use_small_ || !big_fits) ? s_small : s_big;
+    double side = p_.track_roi_scale * s_roi + 2.0 * p_.track_motion_gain * vel_.norm() + 8.0;
+    mode = SearchMode::tracking;
+    if (frames_since_found_ > 0) {
+      mode = SearchMode::growing;
+      side *= std::pow(p_.grow_factor, frames_since_found_);
+    }
+    if (side >= 2.0 * std::max(width_, height_)) {
+      locked_ = false;  // the region has grown to the whole frame: back to full search
+      mode = SearchMode::full;
+    } else {
+      const int x0 = static_cast<int>(std::floor(c.x() - 0.5 * side));
+      const int y0 = static_cast<int>(std::floor(c.y() - 0.5 * side));
+      const int sd = static_cast<int>(std::ceil(side));
+      region = cv::Rect(x0, y0, sd, sd) & cv::Rect(0, 0, width_, height_);
+      dec = 1;
+      while (dec * 2 <= p_.max_track_decimate && s_roi / (dec * 2) >= p_.track_min_dec_px) dec *= 2;
+      const double cap = static_cast<double>(dec_.size());
+      while (static_cast<double>(region.width / dec + 1) * (region.height / dec + 1) > cap) dec *= 2;
+      if (region.width < 4 * dec || region.height < 4 * dec) {
+        region = cv::Rect(0, 0, width_, height_);
+        dec = p_.decimate;
+        mode = SearchMode::full;
+        locked_ = false;
+      }
+    }
+  }
+  det_.mode = mode;
+  det_.search_region = region;
+  det_.timings.decimation = dec;
+
+  binarise_and_label(grey, region, dec);
+
+  // ---- candidates: geometric prefilters on the decimated components ----
+  const auto t_match = Clock::now();
+  int n_cand = 0;
+  for (int i = 0; i < n_comps_; ++i) {
+    const Component& c = comps_[static_cast<std::size_t>(i)];
+    const int bw = c.x1 - c.x0 + 1, bh = c.y1 - c.y0 + 1;
+    const double s_est = ((std::max(bw, bh) + 1) * dec + dec) * kBboxToSide;
+    if (s_est < 0.7 * p_.min_size_px || s_est > 1.3 * p_.max_size_px) continue;
+    if (static_cast<double>(std::max(bw, bh) + 1) > p_.max_aspect * (std::min(bw, bh) + 1)) continue;
+    if (static_cast<double>(c.depth) < p_.min_depth_dn * static_cast<double>(c.area)) continue;
+    if (c.area >= 12) {
+      const double fill = static_cast<double>(c.area) / (static_cast<double>(bw) * bh);
+      if (fill < p_.min_fill || fill > p_.max_fill) continue;
+    }
+    cand_idx_[static_cast<std::size_t>(n_cand++)] = i;
+  }
+  det_.timings.candidates = n_cand;
+  const int n_eval = std::min(n_cand, p_.max_candidates);
+  std::partial_sort(cand_idx_.begin(), cand_idx_.begin() + n_eval, cand_idx_.begin() + n_cand,
+                    [&](int a, int b) {
+                      const Component& ca = comps_[static_cast<std::size_t>(a)];
+                      const Component& cb = comps_[static_cast<std::size_t>(b)];
+                      return ca.depth * cb.area > cb.depth * ca.area;  // mean depth, deepest first
+                    });
+  n_verified_ = 0;
+  for (int q = 0; q < n_eval; ++q) {
+    const Component& c = comps_[static_cast<std::size_t>(cand_idx_[static_cast<std::size_t>(q)])];
+    const int bw = c.x1 - c.x0 + 1, bh = c.y1 - c.y0 + 1;
+    const Eigen::Vector2d c0(region.x + 0.5 * (c.x0 + c.x1) * dec + 0.5 * (dec - 1),
+                             region.y + 0.5 * (c.y0 + c.y1) * dec + 0.5 * (dec - 1));
+    // Max-decimation erodes the dark arrow by about dec/2 per side: add it back.
+    double s0 = ((std::max(bw, bh) + 1) * dec + dec) * kBboxToSide;
+    Eigen::Vector2d c_seed = c0;
+    if (s0 < p_.full_res_seed_below_px && !seed_full_res(grey, c.thr, c_seed, s0)) continue;
+    Candidate cand;
+    const bool ok_refine = refine_candidate(grey, c_seed, s0, cand);
+#ifdef TVP_DETECTOR_DEBUG
+    std::fprintf(stderr, "cand c0 %.1f %.1f s0 %.1f area %ld depth %.1f bw %d bh %d -> refine %d c %.2f %.2f s %.2f W %.0f K %.0f\n",
+                 c0.x(), c0.y(), s0, static_cast<long>(c.area), static_cast<double>(c.depth) / c.area, bw, bh, ok_refine,
+                 cand.center_px.x(), cand.center_px.y(), cand.size_px, cand.white, cand.black);
+#endif
+    if (!ok_refine) continue;
+    bool dup = false;
+    for (int v = 0; v < n_verified_; ++v) {
+      const Candidate& o = verified_[static_cast<std::size_t>(v)];
+      if ((o.center_px - cand.center_px).norm() < 0.1 * cand.size_px &&
+          std::abs(std::log(o.size_px / cand.size_px)) < 0.2) {
+        dup = true;
+      }
+    }
+    if (dup) continue;
+    correlate(cand);
+    if (cand.score < p_.min_score + 0.05 && cand.score > p_.min_score - 0.2) {
+      // Blur and ground near the margin bias the mass-based size; a marginal score is
+      // retried at the seed's size and ±12 % before the candidate is given up.
+      const double s_ref = cand.size_px;
+      for (const double s_try : {s0, 0.88 * s_ref, 1.13 * s_ref}) {
+        Candidate alt = cand;
+        alt.size_px = s_try;
+        correlate(alt);
+        if (alt.score > cand.score) cand = alt;
+      }
+    }
+#ifdef TVP_DETECTOR_DEBUG
+    std::fprintf(stderr, "   score %.3f angle %.2f\n", cand.score, cand.angle_rad * 180 / kPi);
+#endif
+    if (cand.score < p_.min_score) continue;
+    if (n_verified_ < static_cast<int>(verified_.size())) verified_[static_cast<std::size_t>(n_verified_++)] = cand;
+  }
+
+  // ---- classification: which target is each verified candidate ----
+  int best_big = -1, best_small = -1;
+  for (int v = 0; v < n_verified_; ++v) {
+    const Candidate& cd = verified_[static_cast<std::size_t>(v)];
+    TargetKind kind = TargetKind::big;
+    if (have_h) {
+      const double lb = std::abs(std::log(cd.size_px * height_hint_m / (p_.fx_px * spec_.big_size_m)));
+      const double ls = std::abs(std::log(cd.size_px * height_hint_m / (p_.fx_px * spec_.small_size_m)));
+      if (p_.size_height_tolerance > 0 && std::min(lb, ls) > std::log(p_.size_height_tolerance)) continue;
+      kind = lb <= ls ? TargetKind::big : TargetKind::small;
+    } else if (cd.nest_visible) {
+      kind = TargetKind::big;
+    } else if (cd.size_px * spec_.small_size_m / spec_.big_size_m >= 4.0) {
+      kind = TargetKind::small;  // the nest would be visible if this were the big target
+    } else {
+      // Concentric partner ~B/S times larger → this is the small one.
+      for (int o = 0; o < n_verified_; ++o) {
+        const Candidate& oc = verified_[static_cast<std::size_t>(o)];
+        if (o != v && (oc.center_px - cd.center_px).norm() < 0.1 * oc.size_px &&
+            std::abs(std::log(oc.size_px / (cd.size_px * ratio_bs))) < 0.4) {
+          kind = TargetKind::small;
+        }
+      }
+      if (kind == TargetKind::big && locked_ && last_size_ > 0) {
+        const double pb = last_kind_ == TargetKind::big ? last_size_ : last_size_ * ratio_bs;
+        if (std::abs(std::log(cd.size_px / (pb / ratio_bs))) < std::abs(std::log(cd.size_px / pb))) {
+          kind = TargetKind::small;
+        }
+      }
+    }
+    int& slot = kind == TargetKind::big ? best_big : best_small;
+    if (slot < 0 || cd.score > verified_[static_cast<std::size_t>(slot)].score) slot = v;
+  }
+  // Prefer a small detection concentric with the chosen big one.
+  if (best_big >= 0 && best_small >= 0) {
+    const Candidate& b = verified_[static_cast<std::size_t>(best_big)];
+    for (int v = 0; v < n_verified_; ++v) {
+      const Candidate& cd = verified_[static_cast<std::size_t>(v)];
+      if (v != best_big && (cd.center_px - b.center_px).norm() < 0.1 * b.size_px &&
+          std::abs(std::log(b.size_px / (cd.size_px * ratio_bs))) < 0.4) {
+        best_small = v;
+        break;
+      }
+    }
+  }
+
+  // ---- eq. 6 switching with hysteresis, border fallback ----
+  double s_big_est = 0;
+  Eigen::Vector2d c_big_est = Eigen::Vector2d::Zero();
+  if (best_big >= 0) {
+    s_big_est = verified_[static_cast<std::size_t>(best_big)].size_px;
+    c_big_est = verified_[static_cast<std::size_t>(best_big)].center_px;
+  } else if (best_small >= 0) {
+    s_big_est = verified_[static_cast<std::size_t>(best_small)].size_px * ratio_bs;
+    c_big_est = verified_[static_cast<std::size_t>(best_small)].center_px;
+  }
+  det_.switch_ratio = 0;
+  det_.big_cut_by_border = false;
+  if (s_big_est > 0) {
+    const double h = have_h ? height_hint_m : p_.fx_px * spec_.big_size_m / s_big_est;
+    const double ratio = s_big_est * s_big_est / h;
+    det_.switch_ratio = ratio;
+    if (!use_small_ && ratio > p_.thresh_val_px2_per_m * (1 + p_.switch_hysteresis)) use_small_ = true;
+    if (use_small_ && ratio < p_.thresh_val_px2_per_m * (1 - p_.switch_hysteresis)) use_small_ = false;
+    const double hb = 0.5 * s_big_est + p_.border_margin_px;
+    det_.big_cut_by_border = best_big < 0 && (c_big_est.x() - hb < 0 || c_big_est.y() - hb < 0 ||
+                                              c_big_est.x() + hb > width_ - 1 || c_big_est.y() + hb > height_ - 1);
+  }
+  int chosen = -1;
+  TargetKind kind = TargetKind::none;
+  const bool want_small = use_small_ || det_.big_cut_by_border;
+  if (want_small && best_small >= 0) {
+    chosen = best_small;
+    kind = TargetKind::small;
+  } else if (best_big >= 0) {
+    chosen = best_big;
+    kind = TargetKind::big;
+  } else if (best_small >= 0) {
+    chosen = best_small;
+    kind = TargetKind::small;
+  }
+  det_.timings.matched = n_verified_;
+  det_.timings.match_ms = ms_since(t_match);
+
+  if (chosen >= 0) {
+    const Candidate& cd = verified_[static_cast<std::size_t>(chosen)];
+    det_.found = true;
+    det_.target = kind;
+    det_.center_px = cd.center_px;
+    det_.angle_rad = cd.angle_rad;
+    det_.size_px = cd.size_px;
+    det_.area_px2 = cd.size_px * cd.size_px;
+    det_.score = cd.score;
+    det_.white_dn = cd.white;
+    det_.black_dn = cd.black;
+    if (last_found_ && last_kind_ == kind) {
+      vel_ = cd.center_px - last_c_;
+    } else if (last_found_ && last_kind_ != TargetKind::none) {
+      vel_.setZero();
+    }
+    if (!last_found_) vel_.setZero();
+    last_c_ = cd.center_px;
+    last_size_ = cd.size_px;
+    last_kind_ = kind;
+    last_white_ = cd.white;
+    last_black_ = cd.black;
+    locked_ = true;
+    last_found_ = true;
+    frames_since_found_ = 0;
+  } else {
+    det_.found = false;
+    det_.target = TargetKind::none;
+    det_.score = 0;
+    last_found_ = false;
+    if (locked_) ++frames_since_found_;
+  }
+  det_.timings.total_ms = ms_since(t_start);
+  return det_;
+}
+
+}  // namespace tvp::detector

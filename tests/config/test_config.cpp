@@ -1,0 +1,180 @@
+#include "tvp/config/config.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+namespace tvp::config {
+namespace {
+
+std::string error_of(const std::string& text, const std::vector<Override>& overrides = {}) {
+  try {
+    (void)load_string(text, "t.toml", "", overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Config, ShippedFileLoadsAndMatchesTheDefaults) {
+  const Config c = load_file(TVP_SOURCE_DIR "/config/tvpd.toml");
+  const Config d = defaults();
+  EXPECT_EQ(c.camera.width_px, d.camera.width_px);
+  EXPECT_EQ(c.camera.height_px, d.camera.height_px);
+  EXPECT_DOUBLE_EQ(c.camera.intrinsics.fx_px, d.camera.intrinsics.fx_px);
+  EXPECT_DOUBLE_EQ(c.target.big_size_m, d.target.big_size_m);
+  EXPECT_DOUBLE_EQ(c.target.small_size_m, d.target.small_size_m);
+  EXPECT_DOUBLE_EQ(c.smoothing.step_h_m, 0.4);
+  EXPECT_DOUBLE_EQ(c.smoothing.step_yaw_deg, 3.0);
+  EXPECT_DOUBLE_EQ(c.height.vision_below_m, 40.0);
+  EXPECT_EQ(c.telemetry.yaw_source, d.telemetry.yaw_source);
+  EXPECT_EQ(c.telemetry.attitude_mode, d.telemetry.attitude_mode);
+  EXPECT_DOUBLE_EQ(c.telemetry.max_gap_ms, d.telemetry.max_gap_ms);
+  EXPECT_DOUBLE_EQ(c.uncertainty.baro_fraction, d.uncertainty.baro_fraction);
+  // The detector section documents the detector's own defaults.
+  const detector::DetectorParams dp;
+  EXPECT_EQ(c.detector.decimate, dp.decimate);
+  EXPECT_EQ(c.detector.reach_tiles, dp.reach_tiles);
+  EXPECT_DOUBLE_EQ(c.detector.min_score, dp.min_score);
+  EXPECT_DOUBLE_EQ(c.detector.thresh_val_px2_per_m, dp.thresh_val_px2_per_m);
+  EXPECT_EQ(c.detector.threshold_mode, dp.threshold_mode);
+  EXPECT_EQ(c.detector.template_px, dp.template_px);
+  EXPECT_DOUBLE_EQ(c.detector.grow_factor, dp.grow_factor);
+  // fx for eq. 6 comes from the camera, not from a key.
+  EXPECT_DOUBLE_EQ(c.detector.fx_px, c.camera.intrinsics.fx_px);
+}
+
+TEST(Config, EmptyFileGivesDefaults) {
+  const Config c = load_string("", "t.toml", "");
+  EXPECT_EQ(c.camera.width_px, 1920);
+  EXPECT_NEAR(c.camera.intrinsics.fx_px, 960.0 / std::tan(35.0 * std::numbers::pi / 180.0), 1e-9);
+  EXPECT_DOUBLE_EQ(c.camera.intrinsics.cx_px, 959.5);
+}
+
+TEST(Config, WrongTypeNamesFileLineAndKey) {
+  EXPECT_EQ(error_of("[camera]\nwidth_px = 640\n\n[smoothing]\nstep_h_m = \"abc\"\n"),
+            "t.toml:5: [smoothing] step_h_m: expected a number > 0, got \"abc\"");
+}
+
+TEST(Config, OutOfRangeValue) {
+  EXPECT_EQ(error_of("[survey]\nlat_deg = 91\n"), "t.toml:2: [survey] lat_deg: expected a number in [-90, 90], got 91");
+  EXPECT_EQ(error_of("[camera]\nwidth_px = 12.5\n"),
+            "t.toml:2: [camera] width_px: expected an integer in [1, 100000], got 12.5");
+}
+
+TEST(Config, UnknownKeyIsAnError) {
+  const std::string e = error_of("[smoothing]\nstep_h_m = 0.3\nstep_hm = 0.3\n");
+  EXPECT_EQ(e.rfind("t.toml:3: [smoothing] step_hm: unknown key (known keys: step_h_m, ", 0), 0u) << e;
+}
+
+TEST(Config, UnknownSectionIsAnError) {
+  const std::string e = error_of("[camera]\n\n[smothing]\nstep_h_m = 1\n");
+  EXPECT_EQ(e.rfind("t.toml:3: unknown section or key \"smothing\"", 0), 0u) << e;
+}
+
+TEST(Config, SyntaxErrorNamesTheLine) {
+  const std::string e = error_of("[camera]\nwidth_px = 640\nheight_px = = 3\n");
+  EXPECT_EQ(e.rfind("t.toml:3: TOML syntax error: ", 0), 0u) << e;
+}
+
+TEST(Config, StringChoicesAreChecked) {
+  EXPECT_EQ(error_of("[telemetry]\nyaw_source = \"compass\"\n"),
+            "t.toml:2: [telemetry] yaw_source: expected one of \"vision\" \"telemetry\", got \"compass\"");
+}
+
+TEST(Config, DetectorKeysMapOntoDetectorParams) {
+  const Config c = load_string(
+      "[detector]\nthreshold_mode = \"otsu\"\ndecimate = 4\nreach_tiles = [2, 4, 8]\nmin_score = 0.8\n", "t.toml", "");
+  EXPECT_EQ(c.detector.threshold_mode, detector::ThresholdMode::otsu);
+  EXPECT_EQ(c.detector.decimate, 4);
+  EXPECT_EQ(c.detector.reach_tiles, (std::array<int, 3>{2, 4, 8}));
+  EXPECT_DOUBLE_EQ(c.detector.min_score, 0.8);
+  EXPECT_EQ(error_of("[detector]\ndecimate = 3\n"), "t.toml:2: [detector] decimate: expected 1, 2, 4 or 8, got 3");
+  EXPECT_EQ(error_of("[detector]\nreach_tiles = [1, 2]\n"),
+            "t.toml:2: [detector] reach_tiles: expected an array of 3 integers in [1, 256], got an array");
+}
+
+TEST(Config, TargetSizesAreValidated) {
+  const std::string e = error_of("[target]\nbig_size_m = 1.0\nsmall_size_m = 0.5\n");
+  EXPECT_EQ(e.rfind("t.toml:3: [target]: ", 0), 0u) << e;
+}
+
+TEST(Config, OverridesApplyAndAreNamedInErrors) {
+  const Config c = load_string("[smoothing]\nstep_h_m = 0.3\n", "t.toml", "",
+                               {Override::parse("smoothing.step_h_m=0.2"), Override::parse("telemetry.yaw_source=telemetry"),
+                                Override::parse("camera.width_px=640")});
+  EXPECT_DOUBLE_EQ(c.smoothing.step_h_m, 0.2);
+  EXPECT_EQ(c.telemetry.yaw_source, "telemetry");
+  EXPECT_EQ(c.camera.width_px, 640);
+  EXPECT_DOUBLE_EQ(c.camera.intrinsics.cx_px, 319.5);
+
+  EXPECT_EQ(error_of("", {Override::parse("smoothing.step_h_m=abc")}),
+            "--set smoothing.step_h_m=abc: [smoothing] step_h_m: expected a number > 0, got \"abc\"");
+  const std::string unknown = error_of("", {Override::parse("smoothing.nope=1")});
+  EXPECT_EQ(unknown.rfind("--set smoothing.nope=1: [smoothing] nope: unknown key", 0), 0u) << unknown;
+  const std::string section = error_of("", {Override::parse("nope.x=1")});
+  EXPECT_EQ(section.rfind("--set nope.x=1: unknown section [nope]", 0), 0u) << section;
+}
+
+TEST(Config, OverrideSyntax) {
+  EXPECT_THROW(Override::parse("step_h_m=1"), ConfigError);
+  EXPECT_THROW(Override::parse("smoothing.step_h_m"), ConfigError);
+  EXPECT_THROW(Override::parse("smoothing.step_h_m="), ConfigError);
+  const Override o = Override::parse(" smoothing.step_h_m = 0.5 ");
+  EXPECT_EQ(o.section, "smoothing");
+  EXPECT_EQ(o.key, "step_h_m");
+  EXPECT_EQ(o.value, "0.5");
+}
+
+TEST(Config, MountConvertsDegreesToRadians) {
+  const Config c = load_string("[mount]\nroll_deg = 1.5\nyaw_deg = -90\nlever_arm_z_m = 0.1\n", "t.toml", "");
+  const geometry::Mount m = to_mount(c);
+  EXPECT_NEAR(m.misalignment.roll_rad, 1.5 * std::numbers::pi / 180.0, 1e-15);
+  EXPECT_NEAR(m.misalignment.yaw_rad, -std::numbers::pi / 2.0, 1e-15);
+  EXPECT_DOUBLE_EQ(m.lever_arm_b_m.z(), 0.1);
+  EXPECT_NEAR(survey_heading_rad(load_string("[survey]\nheading_deg = 270\n", "t.toml", "")), -std::numbers::pi / 2,
+              1e-12);
+}
+
+TEST(Config, CalibrationFileIsRelativeToTheConfigFile) {
+  const auto dir = std::filesystem::temp_directory_path() / ("tvp_config_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "cal");
+  {
+    cv::FileStorage fs((dir / "cal" / "cam.yaml").string(), cv::FileStorage::WRITE);
+    fs << "image_width" << 640 << "image_height" << 480;
+    fs << "camera_matrix" << (cv::Mat_<double>(3, 3) << 500, 0, 320, 0, 501, 240, 0, 0, 1);
+    fs << "distortion_coefficients" << (cv::Mat_<double>(1, 5) << -0.1, 0.01, 0.001, 0.002, 0.0);
+  }
+  {
+    std::ofstream(dir / "tvpd.toml") << "[camera]\ncalibration_file = \"cal/cam.yaml\"\n";
+  }
+  const Config c = load_file((dir / "tvpd.toml").string());
+  EXPECT_EQ(c.camera.intrinsics.width_px, 640);
+  EXPECT_DOUBLE_EQ(c.camera.intrinsics.fy_px, 501.0);
+  EXPECT_DOUBLE_EQ(c.camera.intrinsics.distortion.k1, -0.1);
+  EXPECT_DOUBLE_EQ(c.detector.fx_px, 500.0);
+
+  std::ofstream(dir / "bad.toml") << "[camera]\ncalibration_file = \"missing.yaml\"\n";
+  try {
+    (void)load_file((dir / "bad.toml").string());
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad.toml:2: [camera] calibration_file: "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("missing.yaml"), std::string::npos) << msg;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Config, MissingFile) {
+  EXPECT_THROW((void)load_file("/nonexistent/tvpd.toml"), ConfigError);
+}
+
+}  // namespace
+}  // namespace tvp::config

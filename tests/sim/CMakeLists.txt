@@ -1,0 +1,1 @@
+tvp_add_test(test_sim_renderer SOURCES test_renderer.cpp DEPS tvp::sim opencv_imgproc)

@@ -1,0 +1,33 @@
+#pragma once
+// Annotated video of a replay: the detected target's outline, centre and angle, the
+// search region, the search mode and the fix of every frame.
+
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "tvp/config/config.hpp"
+#include "tvp/geometry/camera.hpp"
+#include "tvp/pipeline/pipeline.hpp"
+
+namespace tvp::replay {
+
+class Annotator {
+ public:
+  /// The container follows the extension: .mkv (FFV1, lossless), .avi (MJPG), .mp4 (mp4v).
+  /// Throws std::runtime_error naming the file for any other extension.
+  Annotator(std::string path, const config::Config& cfg, const geometry::CameraModel& camera);
+  void write(const cv::Mat& grey, const pipeline::FrameResult& r);
+  void close();
+
+ private:
+  std::string path_;
+  int fourcc_ = 0;
+  double fps_ = 30.0;
+  cv::VideoWriter writer_;
+  cv::Mat bgr_;
+  std::int64_t t0_ns_ = -1;
+};
+
+}  // namespace tvp::replay

@@ -1,0 +1,375 @@
+// tvp-replay: runs the daemon's pipeline over a recording, faster than real time, and
+// reports fixes, a summary, accuracy against a reference and plots.
+//
+//   tvp-replay RECORDING [--config FILE] [--set section.key=value …] [--out DIR]
+//              [--reference FILE] [--video-out FILE] [--realtime] [--quiet]
+//
+// RECORDING is a recording directory (conventions.md) or a plain video file with
+// --telemetry (and --frames, or the video's frame rate). Every output is written to a
+// temporary name and renamed only when the whole run succeeded: an error leaves nothing
+// half-written. Exit code 0 on success, 1 on any input or configuration error.
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "annotate.hpp"
+#include "report.hpp"
+#include "tvp/config/config.hpp"
+#include "tvp/pipeline/evaluation.hpp"
+#include "tvp/pipeline/pipeline.hpp"
+#include "tvp/recording/files.hpp"
+#include "tvp/recording/frames.hpp"
+#include "tvp/recording/recording.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Options {
+  std::string recording;
+  std::string config;
+  std::vector<std::string> sets;
+  std::string out;
+  std::string reference;
+  std::string video_out;
+  std::string telemetry;  // plain-video input
+  std::string frames;     // plain-video input
+  bool realtime = false;
+  bool quiet = false;
+};
+
+struct Inputs {
+  std::unique_ptr<tvp::recording::RecordingReader> reader;  // a recording directory
+  std::unique_ptr<tvp::recording::FrameSource> source;       // or a plain video
+  std::string video;  // file or frames/ directory
+  std::vector<tvp::recording::FrameRow> frames;
+  tvp::recording::TelemetryLog telemetry;
+  tvp::config::Config cfg;
+  std::vector<tvp::recording::TruthRow> truth;
+  std::string out_dir;
+};
+
+/// Frame times of a plain video without frames.csv: its frame rate, starting at the first
+/// telemetry sample (an assumption the user must check; --set telemetry.latency_ms aligns).
+std::vector<tvp::recording::FrameRow> frames_from_video_rate(const std::string& video,
+                                                             const tvp::recording::TelemetryLog& tel) {
+  cv::VideoCapture cap(video);
+  if (!cap.isOpened()) throw std::runtime_error(video + ": cannot open the video");
+  const double fps = cap.get(cv::CAP_PROP_FPS);
+  const double count = cap.get(cv::CAP_PROP_FRAME_COUNT);
+  if (!(fps > 0.0) || !(count > 0.0)) {
+    throw std::runtime_error(video + ": no frame rate/count in the file; give the frame times with --frames FILE");
+  }
+  std::int64_t t0 = 0;
+  if (!tel.attitude.empty()) t0 = tel.attitude.front().t_ns;
+  std::vector<tvp::recording::FrameRow> rows;
+  for (std::int64_t i = 0; i < static_cast<std::int64_t>(count); ++i) {
+    rows.push_back({i, t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1e9 / fps))});
+  }
+  return rows;
+}
+
+Inputs open_inputs(const Options& o) {
+  Inputs in;
+  std::vector<tvp::config::Override> overrides;
+  for (const std::string& s : o.sets) overrides.push_back(tvp::config::Override::parse(s));
+
+  const fs::path rec(o.recording);
+  if (!fs::exists(rec)) throw std::runtime_error(o.recording + ": no such recording directory or video file");
+  std::string config_path = o.config;
+  if (fs::is_directory(rec)) {
+    in.reader = std::make_unique<tvp::recording::RecordingReader>(rec.string());
+    in.video = in.reader->video_path();
+    in.frames = in.reader->frames();
+    in.telemetry = o.telemetry.empty() ? in.reader->telemetry() : tvp::recording::read_telemetry_csv(o.telemetry);
+    if (config_path.empty()) {
+      config_path = in.reader->config_path();
+      if (config_path.empty()) throw std::runtime_error(o.recording + ": no config.toml; give one with --config FILE");
+    }
+    in.out_dir = o.out.empty() ? (rec / "replay").string() : o.out;
+  } else {
+    in.video = rec.string();
+    if (o.telemetry.empty()) throw std::runtime_error(o.recording + ": a plain video needs --telemetry FILE");
+    in.telemetry = tvp::recording::read_telemetry_csv(o.telemetry);
+    in.frames = o.frames.empty() ? frames_from_video_rate(in.video, in.telemetry) : tvp::recording::read_frames_csv(o.frames);
+    if (config_path.empty()) {
+      config_path = (rec.parent_path() / "config.toml").string();
+      if (!fs::exists(config_path)) throw std::runtime_error(o.recording + ": give the configuration with --config FILE");
+    }
+    in.source = tvp::recording::FrameSource::open(in.video);
+    in.out_dir = o.out.empty() ? (rec.parent_path() / (rec.stem().string() + ".replay")).string() : o.out;
+  }
+  if (in.frames.empty()) throw std::runtime_error(in.video + ": no frames");
+  in.cfg = tvp::config::load_file(config_path, overrides);
+  if (!o.reference.empty()) in.truth = tvp::recording::read_truth_csv(o.reference);
+  return in;
+}
+
+/// The next frame and its time; false at the end. Throws when the video and the frame
+/// times disagree (truncated video, extra frames).
+bool next_frame(Inputs& in, cv::Mat& grey, std::int64_t& t_ns) {
+  if (in.reader) {
+    tvp::recording::FrameRow row;
+    if (!in.reader->next(grey, row)) return false;
+    t_ns = row.t_ns;
+    return true;
+  }
+  const std::size_t i = static_cast<std::size_t>(in.source->frames_read());
+  const bool got = in.source->read(grey);
+  if (i >= in.frames.size()) {
+    if (got) throw std::runtime_error(in.video + ": has more frames than the " + std::to_string(in.frames.size()) + " frame times");
+    return false;
+  }
+  if (!got) {
+    throw std::runtime_error(in.video + ": truncated: " + std::to_string(i) + " frames decoded, " +
+                             std::to_string(in.frames.size()) + " frame times listed");
+  }
+  t_ns = in.frames[i].t_ns;
+  return true;
+}
+
+/// Outputs go to temporary names and are renamed together at the end.
+class StagedOutputs {
+ public:
+  explicit StagedOutputs(std::string dir) : dir_(std::move(dir)) {
+    // Staged beside DIR, so that a failed run does not even create DIR.
+    const fs::path d = fs::absolute(fs::path(dir_)).lexically_normal();
+    const fs::path parent = d.has_filename() ? d.parent_path() : d.parent_path().parent_path();
+    const std::string name = d.has_filename() ? d.filename().string() : d.parent_path().filename().string();
+    tmp_ = parent / ("." + name + ".tvp-replay-" + std::to_string(::getpid()));
+    fs::remove_all(tmp_);
+    fs::create_directories(tmp_);
+  }
+  ~StagedOutputs() {
+    std::error_code ec;
+    fs::remove_all(tmp_, ec);
+    for (const auto& [tmp, final_path] : extra_) fs::remove(tmp, ec);
+  }
+  std::string staged(const std::string& name) const { return (tmp_ / name).string(); }
+  /// A file outside DIR (the annotated video): staged beside it with the same extension,
+  /// because OpenCV picks the container from the extension.
+  std::string staged_external(const std::string& final_path) {
+    const fs::path p(final_path);
+    if (!p.parent_path().empty()) fs::create_directories(p.parent_path());
+    const fs::path tmp = p.parent_path() / ("." + p.stem().string() + ".partial" + p.extension().string());
+    extra_.emplace_back(tmp, p);
+    return tmp.string();
+  }
+  void commit() {
+    fs::create_directories(dir_);
+    for (const auto& e : fs::directory_iterator(tmp_)) fs::rename(e.path(), fs::path(dir_) / e.path().filename());
+    for (const auto& [tmp, final_path] : extra_) fs::rename(tmp, final_path);
+    extra_.clear();
+  }
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  fs::path tmp_;
+  std::vector<std::pair<fs::path, fs::path>> extra_;
+};
+
+class Progress {
+ public:
+  Progress(std::size_t total, bool quiet) : total_(total), quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
+  void update(std::size_t done, double fps) {
+    if (quiet_) return;
+    if (tty_) {
+      const auto now = std::chrono::steady_clock::now();
+      if (done != total_ && now - last_ < std::chrono::milliseconds(100)) return;
+      last_ = now;
+      const int width = 40;
+      const int fill = static_cast<int>(width * static_cast<double>(done) / static_cast<double>(total_));
+      std::fprintf(stderr, "\r[%-*s] %3d%%  %zu/%zu frames  %6.1f frames/s", width, std::string(fill, '#').c_str(),
+                   static_cast<int>(100.0 * static_cast<double>(done) / static_cast<double>(total_)), done, total_, fps);
+      if (done == total_) std::fprintf(stderr, "\n");
+    } else {
+      const std::size_t step = std::max<std::size_t>(total_ / 10, 1);
+      if (done % step == 0 || done == total_) {
+        std::fprintf(stderr, "tvp-replay: %zu/%zu frames (%.1f frames/s)\n", done, total_, fps);
+      }
+    }
+  }
+
+ private:
+  std::size_t total_;
+  bool quiet_, tty_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+int run(const Options& o) {
+  Inputs in = open_inputs(o);
+  const tvp::config::Config& cfg = in.cfg;
+
+  std::optional<tvp::pipeline::ReferenceTrack> reference;
+  std::optional<tvp::replay::Visibility> visibility;
+  if (!o.reference.empty()) {
+    const tvp::geometry::LocalFrame local(tvp::config::to_survey_point(cfg));
+    std::vector<tvp::pipeline::ReferencePoint> pts;
+    tvp::replay::Visibility vis;
+    for (const auto& r : in.truth) {
+      tvp::pipeline::ReferencePoint p;
+      p.t_ns = r.t_ns;
+      if (r.uav_ned_m) {
+        p.uav_ned_m = *r.uav_ned_m;
+      } else if (r.geodetic) {
+        p.uav_ned_m = local.to_ned(*r.geodetic);
+      } else {
+        continue;
+      }
+      p.yaw_rad = r.yaw_rad;
+      pts.push_back(p);
+      if (r.target_visible) {
+        vis.t_ns.push_back(r.t_ns);
+        vis.visible.push_back(*r.target_visible);
+      }
+    }
+    if (pts.empty()) throw std::runtime_error(o.reference + ": no usable reference rows");
+    reference.emplace(std::move(pts));
+    if (!vis.t_ns.empty() && std::is_sorted(vis.t_ns.begin(), vis.t_ns.end())) visibility = std::move(vis);
+  }
+
+  tvp::pipeline::Pipeline pipe(cfg);
+  StagedOutputs out(in.out_dir);
+  tvp::recording::FixesCsvWriter fixes_csv(out.staged("fixes.csv"));
+
+  std::optional<tvp::replay::Annotator> annotator;
+  if (!o.video_out.empty()) annotator.emplace(out.staged_external(o.video_out), cfg, pipe.camera());
+
+  const std::size_t n = in.frames.size();
+  std::vector<tvp::Fix> fixes;
+  std::vector<tvp::replay::FrameFacts> facts;
+  fixes.reserve(n);
+  facts.reserve(n);
+  Progress progress(n, o.quiet);
+
+  // The daemon processes a frame once the telemetry bracketing its exposure time has
+  // arrived; feeding samples up to t + latency + max_gap reproduces that.
+  const std::int64_t lookahead_ns =
+      static_cast<std::int64_t>(std::llround((cfg.telemetry.latency_ms + cfg.telemetry.max_gap_ms) * 1e6));
+  std::size_t ia = 0, ih = 0;
+  cv::Mat grey;
+  const auto start = std::chrono::steady_clock::now();
+  std::int64_t t = 0;
+  for (std::size_t i = 0;; ++i) {
+    const auto d0 = std::chrono::steady_clock::now();
+    if (!next_frame(in, grey, t)) break;
+    const auto d1 = std::chrono::steady_clock::now();
+    if (i == 0 && (grey.cols != pipe.camera().width_px() || grey.rows != pipe.camera().height_px())) {
+      throw std::runtime_error(in.video + ": frames are " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                               " but [camera] in " + cfg.path + " is " + std::to_string(pipe.camera().width_px()) + "x" +
+                               std::to_string(pipe.camera().height_px()));
+    }
+    while (ia < in.telemetry.attitude.size() && in.telemetry.attitude[ia].t_ns <= t + lookahead_ns) {
+      pipe.push(in.telemetry.attitude[ia++]);
+    }
+    while (ih < in.telemetry.height.size() && in.telemetry.height[ih].t_ns <= t + lookahead_ns) {
+      pipe.push(in.telemetry.height[ih++]);
+    }
+    if (o.realtime) {
+      std::this_thread::sleep_until(start + std::chrono::nanoseconds(t - in.frames.front().t_ns));
+    }
+    const tvp::pipeline::FrameResult& r = pipe.process(grey, t);
+    fixes_csv.write(r.fix);
+    fixes.push_back(r.fix);
+    tvp::replay::FrameFacts f;
+    f.detected = r.detection->found;
+    f.mode = r.detection->mode;
+    f.detected_target = r.detection->found ? r.detection->target : tvp::TargetKind::none;
+    f.decode_ms = std::chrono::duration<double, std::milli>(d1 - d0).count();
+    f.detect_ms = r.timings.detect_ms;
+    f.binarise_ms = r.detection->timings.binarise_ms;
+    f.segment_ms = r.detection->timings.segment_ms;
+    f.match_ms = r.detection->timings.match_ms;
+    f.telemetry_ms = r.timings.telemetry_ms;
+    f.geometry_ms = r.timings.geometry_ms;
+    f.output_ms = r.timings.output_ms;
+    f.beyond_detector_ms = r.timings.beyond_detector_ms();
+    f.total_ms = r.timings.total_ms;
+    facts.push_back(f);
+    if (annotator) annotator->write(grey, r);
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    progress.update(i + 1, elapsed > 0 ? static_cast<double>(i + 1) / elapsed : 0.0);
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fixes_csv.close();
+  if (annotator) annotator->close();
+
+  std::optional<tvp::pipeline::Evaluation> eval;
+  if (reference) eval = tvp::pipeline::evaluate(fixes, *reference);
+
+  tvp::replay::RunInfo info;
+  info.recording = o.recording;
+  info.video = in.video;
+  info.config = cfg.path;
+  info.reference = o.reference;
+  info.width_px = grey.cols;
+  info.height_px = grey.rows;
+  info.wall_s = wall_s;
+  info.hold_s = cfg.smoothing.hold_s;
+  const nlohmann::json summary = tvp::replay::make_summary(info, fixes, facts, eval, visibility);
+  const std::string table = tvp::replay::summary_table(summary);
+  {
+    std::ofstream js(out.staged("summary.json"));
+    js << summary.dump(2) << "\n";
+    std::ofstream tx(out.staged("summary.txt"));
+    tx << table;
+    if (!js || !tx) throw std::runtime_error(out.dir() + ": cannot write the summary");
+  }
+  const auto plots = tvp::replay::write_plots(out.staged(""), fixes, eval, reference ? &*reference : nullptr);
+  out.commit();
+
+  if (!o.quiet) {
+    std::cout << table;
+    std::cout << "outputs       " << out.dir() << "/ fixes.csv summary.json summary.txt";
+    for (const auto& p : plots) std::cout << " " << p;
+    std::cout << "\n";
+    if (!o.video_out.empty()) std::cout << "annotated     " << o.video_out << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Runs the tvp pipeline over a recording (faster than real time) and reports fixes and accuracy."};
+  Options o;
+  app.add_option("RECORDING", o.recording, "recording directory, or a plain video file (with --telemetry)")->required();
+  app.add_option("--config", o.config, "configuration (default: RECORDING/config.toml)");
+  app.add_option("--set", o.sets, "override a configuration key, e.g. --set smoothing.step_h_m=0.2 (repeatable)");
+  app.add_option("--out", o.out, "output directory (default: RECORDING/replay)");
+  app.add_option("--reference", o.reference, "reference track (truth.csv or an RTK track) for accuracy statistics");
+  app.add_option("--video-out", o.video_out, "annotated video (.mkv FFV1, .avi MJPG, .mp4)");
+  app.add_option("--telemetry", o.telemetry, "telemetry CSV (plain video input; default RECORDING/telemetry.csv)");
+  app.add_option("--frames", o.frames, "frame times CSV index,t_ns (plain video input; default: the video's rate)");
+  app.add_flag("--realtime", o.realtime, "pace the frames at their recorded rate");
+  app.add_flag("--quiet", o.quiet, "no progress and no table (errors still go to stderr)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    if (!o.quiet && ::isatty(STDERR_FILENO) == 1) std::fputc('\n', stderr);  // end a progress line
+    std::fprintf(stderr, "tvp-replay: error: %s\n", e.what());
+    return 1;
+  }
+}

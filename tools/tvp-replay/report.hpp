@@ -1,0 +1,50 @@
+#pragma once
+// What tvp-replay reports after a run: the summary (JSON and a readable table), the
+// accuracy against a reference, and the PNG plots.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tvp/core/fix.hpp"
+#include "tvp/pipeline/evaluation.hpp"
+
+namespace tvp::replay {
+
+/// Per-frame facts collected during the run (besides the fix itself).
+struct FrameFacts {
+  bool detected = false;
+  SearchMode mode = SearchMode::full;
+  TargetKind detected_target = TargetKind::none;
+  double decode_ms = 0, detect_ms = 0, binarise_ms = 0, segment_ms = 0, match_ms = 0;
+  double telemetry_ms = 0, geometry_ms = 0, output_ms = 0, beyond_detector_ms = 0, total_ms = 0;
+};
+
+struct RunInfo {
+  std::string recording, video, config, reference;
+  int width_px = 0, height_px = 0;
+  double wall_s = 0.0;  ///< the whole frame loop, decoding included
+  double hold_s = 0.0;  ///< [smoothing] hold_s, for the visibility analysis
+};
+
+/// Whether the target was in view at each frame, from a renderer truth file.
+struct Visibility {
+  std::vector<std::int64_t> t_ns;
+  std::vector<bool> visible;
+};
+
+nlohmann::json make_summary(const RunInfo& info, const std::vector<Fix>& fixes, const std::vector<FrameFacts>& facts,
+                            const std::optional<pipeline::Evaluation>& eval, const std::optional<Visibility>& vis);
+
+/// The readable table printed on stdout.
+std::string summary_table(const nlohmann::json& summary);
+
+/// Writes the plots into dir; returns the file names written.
+std::vector<std::string> write_plots(const std::string& dir, const std::vector<Fix>& fixes,
+                                     const std::optional<pipeline::Evaluation>& eval,
+                                     const pipeline::ReferenceTrack* reference);
+
+}  // namespace tvp::replay

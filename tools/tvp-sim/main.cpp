@@ -1,0 +1,287 @@
+// tvp-sim: renders a synthetic flight into a recording directory (conventions.md) with
+// exact truth, for tvp-replay, the detector's evaluation and the golden replay tests.
+//
+//   tvp-sim --scenario landing --out DIR [--config FILE] [--width 1280 --height 720]
+//           [--fps 30] [--duration-s N] [--seed N] [--noise-model paper|none] [--height-m 220]
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/core.hpp>
+#include <toml++/toml.h>
+
+#include "tvp/config/config.hpp"
+#include "tvp/recording/csv.hpp"
+#include "tvp/recording/recording.hpp"
+#include "tvp/sim/flight.hpp"
+#include "tvp/sim/random.hpp"
+#include "tvp/sim/renderer.hpp"
+#include "tvp/sim/scene.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using tvp::recording::append_fixed;
+
+struct Args {
+  std::string scenario = "hover";
+  std::string out;
+  std::string config;
+  std::vector<std::string> sets;
+  int width_px = 0, height_px = 0;
+  double fps = 30.0;
+  double duration_s = -1.0;
+  std::uint64_t seed = 1;
+  std::string noise_model = "paper";
+  double height_m = 220.0;
+  double start_height_m = 60.0, end_height_m = 0.3;
+  double yaw_deg = 30.0;
+  double rock_deg = 0.0, rock_hz = 0.5;
+  double drift = 1.0;
+  std::string keyframes;
+  std::string format = "auto";
+  int threads = 1;
+  double sensor_noise_dn = 1.0;
+  double exposure_ms = 4.0;
+  bool no_gain_changes = false;
+  bool no_distractors = false;
+  bool shadow_on_target = false;
+  int max_supersample = 8;
+};
+
+std::string number(double v, int decimals = 9) {
+  std::string s;
+  append_fixed(s, v, decimals);
+  return s;
+}
+
+// The four sections tvp-sim rendered with, in config/tvpd.toml's schema and key names,
+// then every other section of the input file unchanged (toml++'s formatting).
+std::string recording_config_text(const tvp::config::Config& cfg, const std::string& calibration_name,
+                                  const std::string& input_path, const Args& a) {
+  std::ostringstream o;
+  o << "# Written by tvp-sim: the configuration this flight was rendered with.\n"
+    << "# scenario = " << a.scenario << ", seed = " << a.seed << ", noise-model = " << a.noise_model << "\n\n";
+  const auto& c = cfg.camera;
+  o << "[camera]\n";
+  o << "calibration_file = \"" << calibration_name << "\"\n";
+  o << "width_px = " << c.intrinsics.width_px << "\n";
+  o << "height_px = " << c.intrinsics.height_px << "\n";
+  o << "fov_x_deg = " << number(c.fov_x_deg) << "\n";
+  o << "fov_y_deg = " << number(c.fov_y_deg) << "\n";
+  o << "k1 = " << number(c.distortion.k1, 12) << "\n";
+  o << "k2 = " << number(c.distortion.k2, 12) << "\n";
+  o << "p1 = " << number(c.distortion.p1, 12) << "\n";
+  o << "p2 = " << number(c.distortion.p2, 12) << "\n";
+  o << "k3 = " << number(c.distortion.k3, 12) << "\n\n";
+  const auto& m = cfg.mount;
+  o << "[mount]\n";
+  o << "roll_deg = " << number(m.roll_deg) << "\npitch_deg = " << number(m.pitch_deg) << "\nyaw_deg = "
+    << number(m.yaw_deg) << "\n";
+  o << "lever_arm_x_m = " << number(m.lever_arm_x_m) << "\nlever_arm_y_m = " << number(m.lever_arm_y_m)
+    << "\nlever_arm_z_m = " << number(m.lever_arm_z_m) << "\n\n";
+  o << "[target]\n";
+  o << "big_size_m = " << number(cfg.target.big_size_m) << "\nsmall_size_m = " << number(cfg.target.small_size_m)
+    << "\n\n";
+  const auto& s = cfg.survey;
+  o << "[survey]\n";
+  o << "lat_deg = " << number(s.lat_deg, 10) << "\nlon_deg = " << number(s.lon_deg, 10) << "\nalt_m = "
+    << number(s.alt_m, 6) << "\nheading_deg = " << number(s.heading_deg) << "\n";
+  if (!input_path.empty()) {
+    const toml::table in = toml::parse_file(input_path);
+    for (auto&& [key, node] : in) {
+      const std::string k(key.str());
+      if (k == "camera" || k == "mount" || k == "target" || k == "survey") continue;
+      toml::table one;
+      one.insert(k, node);
+      o << "\n" << one << "\n";
+    }
+  }
+  return o.str();
+}
+
+// The calibration used, as an OpenCV file inside the recording (so it is self-contained).
+void write_calibration(const std::string& path, const tvp::geometry::Intrinsics& k) {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw std::runtime_error(path + ": cannot write camera calibration");
+  const cv::Mat K = (cv::Mat_<double>(3, 3) << k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1);
+  const cv::Mat D = (cv::Mat_<double>(1, 5) << k.distortion.k1, k.distortion.k2, k.distortion.p1, k.distortion.p2,
+                     k.distortion.k3);
+  fs << "image_width" << k.width_px << "image_height" << k.height_px << "camera_matrix" << K
+     << "distortion_coefficients" << D;
+}
+
+int run(const Args& a) {
+  using namespace tvp;
+  const auto kind = sim::scenario_from_string(a.scenario);
+  if (!kind) throw std::runtime_error("--scenario " + a.scenario + ": expected hover, landing, leave, no-target or keyframes");
+  if (a.noise_model != "paper" && a.noise_model != "none")
+    throw std::runtime_error("--noise-model " + a.noise_model + ": expected paper or none");
+  if (*kind == sim::ScenarioKind::keyframes && a.keyframes.empty())
+    throw std::runtime_error("--scenario keyframes needs --keyframes FILE");
+  if ((a.width_px > 0) != (a.height_px > 0)) throw std::runtime_error("--width and --height go together");
+
+  std::vector<config::Override> overrides;
+  for (const auto& s : a.sets) overrides.push_back(config::Override::parse(s));
+  if (a.width_px > 0) {
+    overrides.push_back(config::Override::parse("camera.width_px=" + std::to_string(a.width_px)));
+    overrides.push_back(config::Override::parse("camera.height_px=" + std::to_string(a.height_px)));
+  }
+  const config::Config cfg = a.config.empty()
+                                 ? config::load_string("", "built-in defaults", fs::current_path().string(), overrides)
+                                 : config::load_file(a.config, overrides);
+  if (!cfg.camera.calibration_file.empty() && a.width_px > 0 &&
+      (cfg.camera.intrinsics.width_px != a.width_px || cfg.camera.intrinsics.height_px != a.height_px))
+    throw std::runtime_error("--width/--height " + std::to_string(a.width_px) + "x" + std::to_string(a.height_px) +
+                             " differ from the calibration file " + cfg.camera.resolved_calibration_path);
+  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::Mount mount = config::to_mount(cfg);
+  const geometry::LocalFrame local(config::to_survey_point(cfg));
+  const double heading_rad = config::survey_heading_rad(cfg);
+
+  sim::ScenarioSpec spec;
+  spec.kind = *kind;
+  spec.height_m = a.height_m;
+  spec.start_height_m = a.start_height_m;
+  spec.end_height_m = a.end_height_m;
+  spec.yaw_deg = a.yaw_deg;
+  spec.rock_amplitude_deg = a.rock_deg;
+  spec.rock_hz = a.rock_hz;
+  spec.drift_scale = a.drift;
+  spec.keyframes_path = a.keyframes;
+  spec.seed = a.seed;
+  spec.duration_s = a.duration_s > 0 ? a.duration_s : (*kind == sim::ScenarioKind::landing ? 60.0 : 10.0);
+  const auto trajectory = sim::make_trajectory(spec, camera);
+  const double duration_s =
+      *kind == sim::ScenarioKind::keyframes && a.duration_s <= 0 ? trajectory->duration_s() : spec.duration_s;
+
+  sim::SceneOptions so;
+  so.seed = a.seed;
+  so.target_present = *kind != sim::ScenarioKind::no_target;
+  so.distractors = !a.no_distractors;
+  so.shadow_on_target = a.shadow_on_target;
+  sim::RenderOptions ro;
+  ro.threads = a.threads;
+  ro.read_noise_dn = a.sensor_noise_dn;
+  ro.shot_noise_dn = a.sensor_noise_dn > 0 ? 0.05 : 0.0;
+  ro.max_supersample = a.max_supersample;
+  sim::Renderer renderer(camera, mount, sim::make_default_scene(cfg.target, heading_rad, so), ro);
+
+  sim::TimingSpec timing;
+  timing.fps = a.fps;
+  timing.exposure_ms = a.exposure_ms;
+  const std::vector<std::int64_t> t_ns = sim::frame_times_ns(timing, duration_s, a.seed);
+  if (t_ns.empty()) throw std::runtime_error("--duration-s gives no frames at this --fps");
+  sim::TelemetryNoise noise;
+  noise.enabled = a.noise_model == "paper";
+  const recording::TelemetryLog telemetry =
+      sim::make_telemetry(*trajectory, timing, noise, t_ns.front(), t_ns.back(), a.seed);
+  const sim::GainSchedule gain(duration_s, !a.no_gain_changes, a.seed);
+
+  fs::create_directories(a.out);
+  recording::VideoFormat format = recording::VideoFormat::png_sequence;
+  if (a.format == "mkv" || (a.format == "auto" && recording::ffv1_round_trip_works(a.out)))
+    format = recording::VideoFormat::ffv1_mkv;
+  else if (a.format != "auto" && a.format != "png")
+    throw std::runtime_error("--format " + a.format + ": expected auto, mkv or png");
+  recording::RecordingWriter writer(a.out, {format, camera.width_px(), camera.height_px(), a.fps});
+
+  std::vector<recording::TruthRow> truth;
+  truth.reserve(t_ns.size());
+  std::vector<double> render_ms;
+  render_ms.reserve(t_ns.size());
+  double sensor_ms = 0.0;
+  long supersampled = 0;
+  cv::Mat frame;
+  const auto at = [&](std::int64_t t) { return static_cast<double>(t - timing.t0_ns) * 1e-9; };
+  for (std::size_t i = 0; i < t_ns.size(); ++i) {
+    const double ts = at(t_ns[i]);
+    sim::FrameParams fp;
+    fp.pose = trajectory->pose(ts);
+    const double half_exposure_s = 0.5e-3 * timing.exposure_ms;
+    fp.blur_px = sim::image_motion_px(camera, mount, trajectory->pose(ts - half_exposure_s),
+                                      trajectory->pose(ts + half_exposure_s));
+    fp.gain = gain.gain(ts);
+    fp.noise_seed = sim::Rng::derive(a.seed, 1000 + i);
+    renderer.render(fp, frame);
+    writer.write_frame(frame, t_ns[i]);
+    truth.push_back(sim::truth_row(t_ns[i], fp.pose, camera, mount, local, renderer.scene().target));
+    render_ms.push_back(renderer.stats().render_ms);
+    sensor_ms += renderer.stats().sensor_ms;
+    supersampled += renderer.stats().pixels_supersampled;
+    if ((i + 1) % 100 == 0) std::fprintf(stderr, "tvp-sim: %zu/%zu frames\n", i + 1, t_ns.size());
+  }
+  recording::write_telemetry(writer.telemetry(), telemetry);
+  std::string calibration_name;
+  if (!cfg.camera.calibration_file.empty()) {
+    calibration_name = "camera.yml";
+    write_calibration((fs::path(a.out) / calibration_name).string(), camera.intrinsics());
+  }
+  writer.write_config(recording_config_text(cfg, calibration_name, a.config, a));
+  writer.close();
+  recording::write_truth_csv((fs::path(a.out) / recording::RecordingLayout::truth_csv).string(), truth);
+
+  std::vector<double> sorted = render_ms;
+  std::sort(sorted.begin(), sorted.end());
+  double mean = 0.0;
+  for (double v : render_ms) mean += v;
+  mean /= static_cast<double>(render_ms.size());
+  const std::size_t n = t_ns.size();
+  std::printf("tvp-sim: %zu frames %dx%d (%s) -> %s\n", n, camera.width_px(), camera.height_px(),
+              format == recording::VideoFormat::ffv1_mkv ? "video.mkv FFV1" : "frames/*.png", a.out.c_str());
+  std::printf("render ms/frame: mean %.1f, median %.1f, p95 %.1f, max %.1f (threads %d); sensor %.1f ms/frame; "
+              "supersampled pixels/frame %.0f\n",
+              mean, sorted[n / 2], sorted[std::min(n - 1, n * 95 / 100)], sorted.back(), a.threads,
+              sensor_ms / static_cast<double>(n), static_cast<double>(supersampled) / static_cast<double>(n));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  CLI::App app{"tvp-sim: render a synthetic flight into a recording directory (video, frames.csv, telemetry.csv, "
+               "truth.csv, config.toml)"};
+  app.add_option("--scenario", a.scenario, "hover | landing | leave | no-target | keyframes")->capture_default_str();
+  app.add_option("--out", a.out, "recording directory to create (must not hold a recording)")->required();
+  app.add_option("--config", a.config, "tvpd.toml-schema file for [camera] [mount] [target] [survey] (default: built-in defaults)");
+  app.add_option("--set", a.sets, "override a config key: section.key=value (repeatable)");
+  app.add_option("--width", a.width_px, "image width, px (overrides [camera] width_px)");
+  app.add_option("--height", a.height_px, "image height, px (overrides [camera] height_px)");
+  app.add_option("--fps", a.fps, "frame rate, Hz")->capture_default_str();
+  app.add_option("--duration-s", a.duration_s, "flight length, s (default 10; landing 60; keyframes: their span)");
+  app.add_option("--seed", a.seed, "random seed (scene, motion, noise)")->capture_default_str();
+  app.add_option("--noise-model", a.noise_model, "telemetry errors: paper (attitude ±0.2°, baro ±10 m high up) | none")
+      ->capture_default_str();
+  app.add_option("--height-m", a.height_m, "hover / leave / no-target height above the target, m")->capture_default_str();
+  app.add_option("--start-height-m", a.start_height_m, "landing: start height, m")->capture_default_str();
+  app.add_option("--end-height-m", a.end_height_m, "landing: end height, m")->capture_default_str();
+  app.add_option("--yaw-deg", a.yaw_deg, "initial UAV heading, deg")->capture_default_str();
+  app.add_option("--rock-deg", a.rock_deg, "extra roll/pitch rocking amplitude, deg")->capture_default_str();
+  app.add_option("--rock-hz", a.rock_hz, "rocking frequency, Hz")->capture_default_str();
+  app.add_option("--drift", a.drift, "scale of the random drift (0 = none)")->capture_default_str();
+  app.add_option("--keyframes", a.keyframes, "keyframes CSV: t_s,north_m,east_m,down_m,roll_deg,pitch_deg,yaw_deg");
+  app.add_option("--format", a.format, "auto (FFV1 mkv if it round-trips, else PNG) | mkv | png")->capture_default_str();
+  app.add_option("--threads", a.threads, "render threads")->capture_default_str();
+  app.add_option("--sensor-noise-dn", a.sensor_noise_dn, "read noise σ, DN (0 = noise-free images)")->capture_default_str();
+  app.add_option("--exposure-ms", a.exposure_ms, "exposure time for the motion blur, ms")->capture_default_str();
+  app.add_option("--max-supersample", a.max_supersample, "largest per-axis supersampling on the target")->capture_default_str();
+  app.add_flag("--no-gain-changes", a.no_gain_changes, "keep exposure and gain constant");
+  app.add_flag("--no-distractors", a.no_distractors, "plain ground: no lines, rectangles, helipad, tree shadows");
+  app.add_flag("--shadow-on-target", a.shadow_on_target, "a mast's shadow across part of the target");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return run(a);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tvp-sim: %s\n", e.what());
+    return 1;
+  }
+}
