@@ -8,8 +8,8 @@
 #
 # Provides:
 #   tvp_mavlink_headers        INTERFACE target: generated headers as SYSTEM includes
-#   TVP_MAVLINK_PYTHON_EXE     interpreter with pymavlink + pyserial (for peer tests)
-#   TVP_MAVLINK_PYTHON_STAMP   file that exists once that interpreter is ready
+#   tvp_mavlink_python         target: that interpreter is ready
+#   TVP_MAVLINK_PYTHON_EXE     interpreter with pymavlink + pyserial (cache, for peer tests)
 include_guard(GLOBAL)
 
 set(TVP_PYMAVLINK_VERSION 2.4.49 CACHE STRING "pymavlink version installed into the build venv")
@@ -40,6 +40,10 @@ else()
     COMMENT "Installing pymavlink ${TVP_PYMAVLINK_VERSION} into ${_tvp_venv} (needs PyPI or PIP_FIND_LINKS)"
     VERBATIM)
 endif()
+
+# Visible from every directory (tests run the peer script with this interpreter).
+set(TVP_MAVLINK_PYTHON_EXE ${TVP_MAVLINK_PYTHON_EXE} CACHE INTERNAL "python with pymavlink")
+add_custom_target(tvp_mavlink_python DEPENDS ${TVP_MAVLINK_PYTHON_STAMP})
 
 add_custom_command(
   OUTPUT ${_tvp_mav_gen_dir}/common/mavlink.h

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
 namespace tvp::detector {
@@ -167,6 +168,19 @@ Detector::Detector(const target::TargetSpec& spec, const DetectorParams& params,
     for (int m = 0; m < mask_n_; ++m) t[m] = static_cast<float>((t[m] - mean) / sd);
   }
   reset();
+}
+
+cv::Mat Detector::template_image(int k) const {
+  const int n = p_.template_px;
+  cv::Mat img(n, n, CV_8UC1, cv::Scalar(128));
+  k = ((k % n_angles_) + n_angles_) % n_angles_;
+  const float* t = &bank_[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
+  for (int m = 0; m < mask_n_; ++m) {
+    const int j = static_cast<int>(std::lround((mask_u_[static_cast<std::size_t>(m)] + 0.5) * n - 0.5));
+    const int i = static_cast<int>(std::lround((mask_v_[static_cast<std::size_t>(m)] + 0.5) * n - 0.5));
+    img.at<std::uint8_t>(i, j) = cv::saturate_cast<std::uint8_t>(128.0 + 60.0 * t[m]);
+  }
+  return img;
 }
 
 void Detector::reset() {
@@ -576,6 +590,123 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
   return true;
 }
 
+// Perspective refinement. The similarity pose (centre, angle, size) predicts each of the
+// arrow's 7 edges in the image; along each edge's normal the crossing of the level midway
+// between black and white is found with sub-pixel interpolation (a symmetric blur moves
+// it by nothing), lines are fitted (total least squares), adjacent lines intersect in the
+// 7 vertices, and the homography from the unit pattern to the image follows by a
+// normalised DLT. Fixed-size Eigen types: no allocation.
+bool Detector::refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept {
+  constexpr double a = target::kArrowHalf, w = target::kShaftHalfWidth;
+  constexpr double V[7][2] = {{0, a}, {-a, 0}, {-w, 0}, {-w, -a}, {w, -a}, {w, 0}, {a, 0}};
+  const double s = cand.size_px, th = cand.angle_rad;
+  const Eigen::Vector2d r_hat(std::cos(th), std::sin(th)), u_hat(std::sin(th), -std::cos(th));
+  const auto to_img = [&](double x, double y) -> Eigen::Vector2d { return cand.center_px + s * (x * r_hat + y * u_hat); };
+  const double level = 0.5 * (cand.white + cand.black);
+  // Search ±range along the normal: inside the white margin (0.12 s) and past the
+  // similarity model's error under perspective.
+  const double range = std::min(0.09 * s, 0.04 * s + 4.0);
+  const double step = 0.5;
+  const int n_steps = static_cast<int>(range / step);
+  const int ns = std::clamp(p_.edge_samples, 3, 32);
+  Eigen::Vector3d lines[7];
+  for (int e = 0; e < 7; ++e) {
+    const Eigen::Vector2d A = to_img(V[e][0], V[e][1]);
+    const Eigen::Vector2d B = to_img(V[(e + 1) % 7][0], V[(e + 1) % 7][1]);
+    const Eigen::Vector2d dir = (B - A).normalized();
+    // Vertices run counter-clockwise in pattern axes (y up) = clockwise in the image
+    // (y down): the outward normal is the edge direction rotated by −90° in the image.
+    const Eigen::Vector2d nrm(-dir.y(), dir.x());
+    double pts[32][2];
+    int np = 0;
+    for (int k = 0; k < ns; ++k) {
+      const double t = 0.15 + 0.7 * (k + 0.5) / ns;
+      const Eigen::Vector2d p0 = A + t * (B - A);
+      // Walk outwards from the inner end; the first dark→light crossing is the edge.
+      double prev = sample_bilinear(grey, p0.x() - n_steps * step * nrm.x(), p0.y() - n_steps * step * nrm.y());
+      if (prev >= level) continue;  // inner end not dark: edge not where predicted
+      for (int q = -n_steps + 1; q <= n_steps; ++q) {
+        const double d = q * step;
+        const double v = sample_bilinear(grey, p0.x() + d * nrm.x(), p0.y() + d * nrm.y());
+        if (v >= level) {
+          const double frac = (level - prev) / (v - prev);
+          const double dd = d - step + frac * step;
+          pts[np][0] = p0.x() + dd * nrm.x();
+          pts[np][1] = p0.y() + dd * nrm.y();
+          ++np;
+          break;
+        }
+        prev = v;
+      }
+    }
+    if (np < std::max(3, ns / 2)) return false;
+    double mx = 0, my = 0;
+    for (int i = 0; i < np; ++i) {
+      mx += pts[i][0];
+      my += pts[i][1];
+    }
+    mx /= np;
+    my /= np;
+    double sxx = 0, sxy = 0, syy = 0;
+    for (int i = 0; i < np; ++i) {
+      const double dx = pts[i][0] - mx, dy = pts[i][1] - my;
+      sxx += dx * dx;
+      sxy += dx * dy;
+      syy += dy * dy;
+    }
+    // Line normal = eigenvector of the smaller eigenvalue of the scatter matrix.
+    const double ang = 0.5 * std::atan2(2 * sxy, sxx - syy);  // direction of the line
+    const Eigen::Vector2d ln(-std::sin(ang), std::cos(ang));
+    const double lam_small = 0.5 * (sxx + syy) - std::sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
+    if (lam_small / np > 1.0) return false;  // points scatter > 1 px rms off the line
+    lines[e] = Eigen::Vector3d(ln.x(), ln.y(), -(ln.x() * mx + ln.y() * my));
+  }
+  // Vertex i = intersection of edge i−1 and edge i.
+  Eigen::Vector2d img_v[7];
+  for (int i = 0; i < 7; ++i) {
+    const Eigen::Vector3d x = lines[(i + 6) % 7].cross(lines[i]);
+    if (std::abs(x.z()) < 1e-9) return false;
+    img_v[i] = x.hnormalized();
+    if ((img_v[i] - to_img(V[i][0], V[i][1])).norm() > 0.12 * s + 3.0) return false;
+  }
+  // Normalised DLT (pattern side is already unit-scaled; normalise the image points).
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& v : img_v) mean += v;
+  mean /= 7.0;
+  double spread = 0;
+  for (const auto& v : img_v) spread += (v - mean).norm();
+  spread /= 7.0;
+  if (!(spread > 0)) return false;
+  const double k = 1.0 / spread;
+  Eigen::Matrix<double, 14, 9> M;
+  for (int i = 0; i < 7; ++i) {
+    const double X = V[i][0], Y = V[i][1];
+    const double x = (img_v[i].x() - mean.x()) * k, y = (img_v[i].y() - mean.y()) * k;
+    M.row(2 * i) << X, Y, 1, 0, 0, 0, -x * X, -x * Y, -x;
+    M.row(2 * i + 1) << 0, 0, 0, X, Y, 1, -y * X, -y * Y, -y;
+  }
+  const Eigen::Matrix<double, 9, 9> MtM = M.transpose() * M;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> es(MtM);
+  const Eigen::Matrix<double, 9, 1> h = es.eigenvectors().col(0);
+  Eigen::Matrix3d H;
+  H << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+  const auto map = [&](double X, double Y) -> Eigen::Vector2d {
+    const Eigen::Vector3d q = H * Eigen::Vector3d(X, Y, 1);
+    return Eigen::Vector2d(q.x() / q.z() / k + mean.x(), q.y() / q.z() / k + mean.y());
+  };
+  const Eigen::Vector2d c = map(0, 0);
+  const Eigen::Vector2d up = map(0, 0.01) - c;
+  if (!c.allFinite() || (c - cand.center_px).norm() > 0.05 * s + 1.0) return false;
+  // Apparent side: square root of the projected extent's area (shoelace).
+  const Eigen::Vector2d q0 = map(-0.5, -0.5), q1 = map(0.5, -0.5), q2 = map(0.5, 0.5), q3 = map(-0.5, 0.5);
+  const double area = 0.5 * std::abs((q0.x() * q1.y() - q1.x() * q0.y()) + (q1.x() * q2.y() - q2.x() * q1.y()) +
+                                     (q2.x() * q3.y() - q3.x() * q2.y()) + (q3.x() * q0.y() - q0.x() * q3.y()));
+  cand.center_px = c;
+  cand.angle_rad = std::atan2(up.x(), -up.y());
+  cand.size_px = std::sqrt(area);
+  return true;
+}
+
 // Resample the candidate's disc to the template grid, normalise (eq. 2) and correlate with
 // the rotated bank (eq. 3–4): coarse pass, then the neighbouring rotations, then a parabola.
 void Detector::correlate(Candidate& cand) noexcept {
@@ -783,6 +914,7 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     std::fprintf(stderr, "   score %.3f angle %.2f\n", cand.score, cand.angle_rad * 180 / kPi);
 #endif
     if (cand.score < p_.min_score) continue;
+    if (p_.homography_min_px > 0 && cand.size_px >= p_.homography_min_px) refine_homography(grey, cand);
     if (n_verified_ < static_cast<int>(verified_.size())) verified_[static_cast<std::size_t>(n_verified_++)] = cand;
   }
 

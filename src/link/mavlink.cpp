@@ -18,6 +18,8 @@
 namespace tvp::link {
 
 static_assert(kMavlinkMaxFrameBytes == MAVLINK_MAX_PACKET_LEN);
+// stream_requester.cpp relies on these without including the generated headers
+static_assert(MAV_CMD_SET_MESSAGE_INTERVAL == 511 && MAV_RESULT_ACCEPTED == 0 && MAV_RESULT_IN_PROGRESS == 5);
 
 namespace {
 

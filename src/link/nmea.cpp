@@ -297,11 +297,13 @@ std::optional<GgaData> parse_gga(const NmeaSentence& s) noexcept {
   GgaData g;
   const auto& f = s.fields;
   if (!f[1].empty()) {
-    double hms = 0.0;
-    if (!parse_double(f[1], hms) || f[1].size() < 6) return std::nullopt;
-    const int h = static_cast<int>(hms / 10000.0);
-    const int m = static_cast<int>(std::fmod(hms, 10000.0) / 100.0);
-    g.utc_seconds_of_day = h * 3600.0 + m * 60.0 + std::fmod(hms, 100.0);
+    // hhmmss[.ss]: two-digit fields, each range-checked (a fuzzer found huge values here)
+    int h = 0, m = 0;
+    double sec = 0.0;
+    if (f[1].size() < 6 || !parse_int(f[1].substr(0, 2), h) || !parse_int(f[1].substr(2, 2), m) ||
+        !parse_double(f[1].substr(4), sec) || h < 0 || h > 23 || m < 0 || m > 59 || !(sec >= 0.0 && sec < 61.0))
+      return std::nullopt;
+    g.utc_seconds_of_day = h * 3600.0 + m * 60.0 + sec;
     g.has_time = true;
   }
   if (!parse_int(f[6], g.quality)) return std::nullopt;

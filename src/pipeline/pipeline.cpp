@@ -177,9 +177,12 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       f.sigma_h_m = std::hypot(r.raw.sigma_h_m, lag_h_m);
       f.sigma_v_m = std::hypot(r.raw.sigma_v_m, lag_v_m);
       f.height_source = r.raw.height_source;
+      // The detector's hint is the measured height, not the step-limited output: in a
+      // fast descent the output lags, and a lagging hint would make the detector's size
+      // check reject the (correctly) growing target.
       have_last_ = true;
       last_t_ns_ = t_ns;
-      last_height_m_ = -s.ned_m.z();
+      last_height_m_ = r.raw.height_m;
       last_sigma_h_m_ = f.sigma_h_m;
       last_sigma_v_m_ = f.sigma_v_m;
       last_source_ = f.height_source;

@@ -96,6 +96,10 @@ Renderer::Renderer(const geometry::CameraModel& camera, const geometry::Mount& m
   linear_.create(H_, W_, CV_32FC1);
   blurred_.create(H_, W_, CV_32FC1);
   noise_.create(H_, W_, CV_32FC1);
+  // Smallest printed feature of the target: the white margin of the small target is 0.12
+  // of its side, its arrow's shaft 0.25; 0.1 · small side is a safe lower bound.
+  target_min_feature_m_ = scene_.target.kind == TargetPlacement::Kind::disk ? scene_.target.disk_radius_m
+                                                                             : 0.1 * scene_.target.spec.small_size_m;
   build_objects();
   active_.reserve(objects_.size());
   row_cand_.assign(options_.threads, std::vector<int>(objects_.size()));
@@ -361,6 +365,7 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
       const double fp_tex = row_fp_tex[u];
       int n = 0;
       int ss = 1;
+      bool inside_target = false;  // every sample lands on the print: no ground texture needed
       for (int k = 0; k < n_row; ++k) {
         const ActiveObject& a = active_[row_cand[k]];
         if (u < a.u0 || u > a.u1) continue;
@@ -373,13 +378,22 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
         pix_cand[n++] = a.object;
         // The target's interior has the pattern's edges; a shadow needs samples only when
         // its penumbra is sharp at this pixel's scale (a soft ramp is linear in a pixel).
-        const bool on_edge = o.type == Object::Type::target ? true
-                             : o.type == Object::Type::shadow ? d >= -reach && o.penumbra_m < 2.0 * fp_max
-                                                                : d >= -reach;
+        bool on_edge;
+        if (o.type == Object::Type::target) {
+          inside_target = d < -reach;
+          on_edge = !inside_target || !target_uniform_in_pixel(g, u, v, p, fp_max);
+        }
+        else if (o.type == Object::Type::shadow)
+          on_edge = d >= -reach && o.penumbra_m < 2.0 * fp_max;
+        else
+          on_edge = d >= -reach;
         if (on_edge) ss = std::max(ss, a.supersample);
       }
-      const double ground = std::clamp(
-          texture_.mean_albedo() + (k_coarse > 0 ? row_coarse[u] : 0.0) + texture_.band(p, fp_tex, k_coarse), 0.0, 1.0);
+      const double ground =
+          inside_target ? 0.0
+                        : std::clamp(texture_.mean_albedo() + (k_coarse > 0 ? row_coarse[u] : 0.0) +
+                                         texture_.band(p, fp_tex, k_coarse),
+                                     0.0, 1.0);
       double value;
       if (ss == 1) {
         value = shade(p, ground, pix_cand.data(), n);
@@ -415,6 +429,31 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
       out[u] = static_cast<float>(value * vig[u]);
     }
   }
+}
+
+double Renderer::target_reflectance(const Eigen::Vector2d& ne) const noexcept {
+  const TargetPlacement& tp = scene_.target;
+  if (tp.kind == TargetPlacement::Kind::disk) return ne.squaredNorm() <= tp.disk_radius_m * tp.disk_radius_m ? 1.0 : -1.0;
+  const double c = std::cos(tp.heading_rad), s = std::sin(tp.heading_rad);
+  return target::reflectance(tp.spec, -ne.x() * s + ne.y() * c, ne.x() * c + ne.y() * s);
+}
+
+bool Renderer::target_uniform_in_pixel(const FrameGeometry& g, int u, int v, const Eigen::Vector2d& centre_ne,
+                                       double fp_max) const noexcept {
+  // The corner test is only sound when every printed feature spans at least two pixels:
+  // then a feature or edge crossing the pixel must include a corner or the centre.
+  if (!(fp_max <= 0.5 * target_min_feature_m_)) return false;
+  const double r0 = target_reflectance(centre_ne);
+  const Eigen::Vector2d cam(g.cam_ned.x(), g.cam_ned.y());
+  for (int dj = 0; dj <= 1; ++dj)
+    for (int di = 0; di <= 1; ++di) {
+      const std::size_t k = 2 * (static_cast<std::size_t>(v + dj) * (W_ + 1) + (u + di));
+      const Eigen::Vector3d r = g.R_nc * Eigen::Vector3d(corner_xy_[k], corner_xy_[k + 1], 1.0);
+      if (!(r.z() > kHorizonRayZ)) return false;
+      const double t = g.cam_height_m / r.z();
+      if (target_reflectance({cam.x() + t * r.x(), cam.y() + t * r.y()}) != r0) return false;
+    }
+  return true;
 }
 
 Eigen::Vector2d Renderer::interpolated_normalised(double u_px, double v_px) const noexcept {

@@ -17,16 +17,6 @@ constexpr double kValueNoiseVariance = (181.0 / 231.0) * (181.0 / 231.0) / 3.0;
 
 inline double fade(double t) noexcept { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
 
-// Index into the lattice table of lattice point (i, j) of octave `key`: a cheap integer
-// mix is enough, the table holds the randomness.
-inline std::uint32_t lattice_index(std::int32_t i, std::int32_t j, std::uint32_t key) noexcept {
-  std::uint32_t h = (static_cast<std::uint32_t>(i) * 0x9e3779b1u) ^ (static_cast<std::uint32_t>(j) * 0x85ebca77u + key);
-  h ^= h >> 15;
-  h *= 0x2c1b3c6du;
-  h ^= h >> 12;
-  return h;
-}
-
 inline double smoothstep(double e0, double e1, double x) noexcept {
   const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
   return t * t * (3.0 - 2.0 * t);
@@ -73,6 +63,10 @@ TextureField::TextureField(const GroundTexture& g) : mean_(g.mean_albedo) {
   n_ = g.octaves;
   Rng rng(Rng::derive(g.seed, 0x7e7));
   for (float& v : lattice_) v = static_cast<float>(rng.uniform(-1.0, 1.0));
+  // A random permutation of 0..255 (Fisher–Yates), repeated so perm[a + j] needs no mask.
+  for (int k = 0; k < 256; ++k) perm_[k] = static_cast<std::uint16_t>(k);
+  for (int k = 255; k > 0; --k) std::swap(perm_[k], perm_[static_cast<int>(rng.uniform() * (k + 1))]);
+  for (int k = 0; k < 256; ++k) perm_[256 + k] = perm_[k];
   double sum_a2 = 0.0;
   double a = 1.0;
   for (int k = 0; k < n_; ++k) {
@@ -84,7 +78,7 @@ TextureField::TextureField(const GroundTexture& g) : mean_(g.mean_albedo) {
     o.off_y = rng.uniform(0.0, 1024.0);
     o.wavelength_m = g.largest_wavelength_m / std::ldexp(1.0, k);
     o.inv_wavelength = 1.0 / o.wavelength_m;
-    o.key = static_cast<std::uint32_t>(rng.next_u64());
+    o.key = static_cast<std::uint32_t>(rng.next_u64() % kLatticeTable);
     o.amplitude = a;
     sum_a2 += a * a;
     a *= g.persistence;
@@ -97,13 +91,21 @@ double TextureField::octave_value(const Octave& o, const Eigen::Vector2d& ne) co
   const double x = ne.x() * o.inv_wavelength, y = ne.y() * o.inv_wavelength;
   const double xr = o.cos_a * x - o.sin_a * y + o.off_x;
   const double yr = o.sin_a * x + o.cos_a * y + o.off_y;
-  const double fx = std::floor(xr), fy = std::floor(yr);
-  const auto i = static_cast<std::int32_t>(fx), j = static_cast<std::int32_t>(fy);
-  const double tx = fade(xr - fx), ty = fade(yr - fy);
+  // floor() without a libm call: the lattice coordinates are far inside the int range
+  // (|x| < 2^31 lattice cells is 8000 km at the finest octave).
+  auto i = static_cast<std::int32_t>(xr), j = static_cast<std::int32_t>(yr);
+  i -= xr < i;
+  j -= yr < j;
+  const double tx = fade(xr - i), ty = fade(yr - j);
+  // Perlin's permutation hash: lattice point (i, j) → perm[perm[i] + j], then the octave's
+  // key selects one of the value table's entries; period 256 cells, which the per-octave
+  // rotation and the sum of octaves hide.
+  const std::uint32_t a0 = perm_[i & 255], a1 = perm_[(i + 1) & 255];
+  const std::uint32_t jj = static_cast<std::uint32_t>(j) & 255;
   constexpr std::uint32_t mask = kLatticeTable - 1;
-  const double v00 = lattice_[lattice_index(i, j, o.key) & mask], v10 = lattice_[lattice_index(i + 1, j, o.key) & mask];
-  const double v01 = lattice_[lattice_index(i, j + 1, o.key) & mask];
-  const double v11 = lattice_[lattice_index(i + 1, j + 1, o.key) & mask];
+  const double v00 = lattice_[(perm_[a0 + jj] + o.key) & mask], v10 = lattice_[(perm_[a1 + jj] + o.key) & mask];
+  const double v01 = lattice_[(perm_[a0 + jj + 1] + o.key) & mask];
+  const double v11 = lattice_[(perm_[a1 + jj + 1] + o.key) & mask];
   const double a = v00 + tx * (v10 - v00);
   const double b = v01 + tx * (v11 - v01);
   return o.amplitude * (a + ty * (b - a));

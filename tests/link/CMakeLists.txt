@@ -1,6 +1,8 @@
 tvp_add_test(link_nmea_test SOURCES test_nmea.cpp DEPS tvp::link)
 tvp_add_test(link_time_sync_test SOURCES test_time_sync.cpp DEPS tvp::link)
 tvp_add_test(link_mavlink_test SOURCES test_mavlink.cpp DEPS tvp::link)
+tvp_add_test(link_stream_requester_test SOURCES test_stream_requester.cpp DEPS tvp::link)
+tvp_add_test(link_rate_gate_test SOURCES test_rate_gate.cpp DEPS tvp::link)
 
 # Peer tests against independent implementations; exit 77 = skipped (peer not installed).
 add_executable(link_gpsd_peer_test test_gpsd_peer.cpp)
@@ -8,3 +10,16 @@ target_link_libraries(link_gpsd_peer_test PRIVATE tvp::link tvp::serial nlohmann
 tvp_target_warnings(link_gpsd_peer_test)
 add_test(NAME link_gpsd_peer COMMAND link_gpsd_peer_test)
 set_tests_properties(link_gpsd_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS peer)
+
+add_executable(tvp_link_mavlink_peer mavlink_peer_main.cpp)
+target_link_libraries(tvp_link_mavlink_peer PRIVATE tvp::link tvp::serial)
+tvp_target_warnings(tvp_link_mavlink_peer)
+# The venv that generated the MAVLink headers also has pymavlink + pyserial for this test.
+add_dependencies(tvp_link_mavlink_peer tvp_mavlink_python)
+add_test(NAME link_pymavlink_peer
+  COMMAND ${TVP_MAVLINK_PYTHON_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/pymavlink_peer.py $<TARGET_FILE:tvp_link_mavlink_peer>)
+set_tests_properties(link_pymavlink_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS peer)
+
+if(TVP_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

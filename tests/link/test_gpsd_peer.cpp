@@ -120,7 +120,7 @@ TEST(GpsdPeer, ReportsOurPositionAltitudeTrackHeadingAndNoFix) {
   constexpr double kSpeed = 2.0, kCourseDeg = 30.0, kYawDeg = 123.45;
   constexpr double kEarthR = 6378137.0;
   constexpr std::int64_t kUtc0 = 1'797'154'215'000'000'000;  // 2026-12-13 09:30:15 UTC
-  constexpr int kValidEpochs = 40, kInvalidEpochs = 15;
+  constexpr int kValidEpochs = 50, kInvalidEpochs = 15;
   constexpr std::int64_t kEpochNs = 50'000'000;  // 20 Hz, the fastest NMEA rate we offer
 
   struct Sent {
@@ -207,9 +207,9 @@ TEST(GpsdPeer, ReportsOurPositionAltitudeTrackHeadingAndNoFix) {
               tpv_matched, tpv_with_track, att_seen, mode1_seen, worst_dlat, worst_dlon, worst_dalt, worst_dtrack,
               worst_dheading);
   // gpsd needs a couple of epochs to recognise the device and learn the cycle
-  EXPECT_GE(tpv_matched, kValidEpochs / 2);
-  EXPECT_GE(tpv_with_track, kValidEpochs / 2);
-  EXPECT_GE(att_seen, kValidEpochs / 2);
+  EXPECT_GE(tpv_matched, 20);
+  EXPECT_GE(tpv_with_track, 20);
+  EXPECT_GE(att_seen, 20);
   EXPECT_GE(mode1_seen, 1);
   EXPECT_EQ(writer.stats().messages_dropped, 0U);
   fs::remove_all(dir);

@@ -192,5 +192,20 @@ TEST(NmeaReader, ResynchronisesOnDollarAndRejectsBadChecksums) {
   EXPECT_GT(r.stats().garbage_bytes, 0U);
 }
 
+// Found by fuzz_nmea_reader: an overlong time field used to overflow the hour computation.
+TEST(NmeaReader, GgaWithOutOfRangeTimeIsRejected) {
+  for (const std::string body : {"GPGGA,093014444444444445.00,,,,,0,00,,,M,,M,,", "GPGGA,256015.00,,,,,0,00,,,M,,M,,",
+                                 "GPGGA,09x015.00,,,,,0,00,,,M,,M,,"}) {
+    char cs[3];
+    std::snprintf(cs, sizeof cs, "%02X", nmea_checksum(body));
+    const std::string line = "$" + body + "*" + cs + "\r\n";
+    Collect c;
+    NmeaReader r;
+    r.feed(reinterpret_cast<const std::uint8_t*>(line.data()), line.size(), c);
+    EXPECT_EQ(c.types.size(), 1U) << line;
+    EXPECT_TRUE(c.gga.empty()) << line;
+  }
+}
+
 }  // namespace
 }  // namespace tvp::link

@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -238,6 +240,16 @@ int run(const Options& o) {
       if (r.target_visible) {
         vis.t_ns.push_back(r.t_ns);
         vis.visible.push_back(*r.target_visible);
+        // The whole big target is inside when its centre is half a diagonal from every border.
+        bool whole = *r.target_visible;
+        if (whole && r.target_px && r.target_size_px) {
+          const double half_diag = *r.target_size_px * std::numbers::sqrt2 / 2.0;
+          const auto& K = cfg.camera.intrinsics;
+          const Eigen::Vector2d& c = *r.target_px;
+          whole = c.x() >= half_diag && c.y() >= half_diag && c.x() <= K.width_px - 1 - half_diag &&
+                  c.y() <= K.height_px - 1 - half_diag;
+        }
+        vis.fully_visible.push_back(whole);
       }
     }
     if (pts.empty()) throw std::runtime_error(o.reference + ": no usable reference rows");
@@ -360,6 +372,9 @@ int main(int argc, char** argv) {
   app.add_option("--frames", o.frames, "frame times CSV index,t_ns (plain video input; default: the video's rate)");
   app.add_flag("--realtime", o.realtime, "pace the frames at their recorded rate");
   app.add_flag("--quiet", o.quiet, "no progress and no table (errors still go to stderr)");
+  // Errors are reported once, by us, naming the file; OpenCV's backend probing chatter
+  // (GStreamer, image-sequence patterns) would only bury them.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

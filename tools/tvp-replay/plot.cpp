@@ -53,8 +53,6 @@ void write_png(const std::string& path, const cv::Mat& image) {
 
 void draw_chart(cv::Mat& canvas, const cv::Rect& area, const ChartSpec& spec, const std::vector<Series>& series) {
   cv::Mat img = canvas(area);
-  const int left = 80, right = 20, top = 40, bottom = 60;
-  const cv::Rect plot(left, top, area.width - left - right, area.height - top - bottom);
 
   auto tx = [&](double x) { return spec.x_log ? std::log10(std::max(x, 1e-12)) : x; };
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
@@ -77,6 +75,21 @@ void draw_chart(cv::Mat& canvas, const cv::Rect& area, const ChartSpec& spec, co
   const double pad = 0.05 * (y1 - y0);
   y1 += pad;
   if (!spec.y_from_zero) y0 -= pad;
+  if (!spec.x_log) {
+    const double xpad = 0.01 * (x1 - x0);
+    x0 -= xpad;
+    x1 += xpad;
+  }
+
+  // The left margin fits the widest y tick label and the rotated axis label.
+  const double ys = nice_step(y1 - y0, 6);
+  int widest = 0;
+  for (double y = std::ceil(y0 / ys) * ys; y <= y1 + 1e-9 * ys; y += ys) {
+    int base = 0;
+    widest = std::max(widest, cv::getTextSize(tick_text(y, ys), kFont, 0.45, 1, &base).width);
+  }
+  const int left = widest + 42, right = 20, top = 40, bottom = 60;
+  const cv::Rect plot(left, top, area.width - left - right, area.height - top - bottom);
 
   auto px = [&](double x) {
     return plot.x + static_cast<int>(std::lround((tx(x) - x0) / (x1 - x0) * plot.width));
@@ -84,7 +97,6 @@ void draw_chart(cv::Mat& canvas, const cv::Rect& area, const ChartSpec& spec, co
   auto py = [&](double y) { return plot.y + plot.height - static_cast<int>(std::lround((y - y0) / (y1 - y0) * plot.height)); };
 
   // Grid and ticks.
-  const double ys = nice_step(y1 - y0, 6);
   for (double y = std::ceil(y0 / ys) * ys; y <= y1 + 1e-9 * ys; y += ys) {
     const int v = py(y);
     cv::line(img, {plot.x, v}, {plot.x + plot.width, v}, kGrid, 1);

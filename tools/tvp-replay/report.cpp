@@ -25,35 +25,43 @@ json timing_json(const std::vector<FrameFacts>& facts, double FrameFacts::*field
   return json{{"mean", s.mean}, {"p50", s.p50}, {"p95", s.p95}, {"max", s.max}};
 }
 
-/// Invisible episodes: how long a valid fix was still given after the target left the
-/// image, and how many frames after its return the first fresh fix came.
+/// Invisible episodes (the target's centre outside the image): how long a valid fix was
+/// still given after the target left, and how many frames after its return the first
+/// fresh fix came, counted from the first frame showing the whole target again (the
+/// detector looks for whole targets; while it is cut by the border it cannot be found).
 json visibility_json(const std::vector<Fix>& fixes, const Visibility& vis, double hold_s) {
   json episodes = json::array();
   std::size_t visible_frames = 0, valid_visible = 0, valid_invisible_beyond_hold = 0;
-  auto visible_at = [&](std::int64_t t) -> std::optional<bool> {
+  auto index_at = [&](std::int64_t t) -> std::optional<std::size_t> {
     auto it = std::lower_bound(vis.t_ns.begin(), vis.t_ns.end(), t);
     if (it == vis.t_ns.end() || *it != t) return std::nullopt;
-    return static_cast<bool>(vis.visible[static_cast<std::size_t>(it - vis.t_ns.begin())]);
+    return static_cast<std::size_t>(it - vis.t_ns.begin());
   };
   bool in_gap = false;
   std::int64_t gap_start = 0;
   double max_valid_after_s = 0.0;
   int frames_since_return = -1;
   json current;
+  int partial_frames = 0;
   for (const Fix& f : fixes) {
-    const auto v = visible_at(f.t_ns);
-    if (!v) continue;
-    if (*v) {
+    const auto idx = index_at(f.t_ns);
+    if (!idx) continue;
+    const bool v = vis.visible[*idx];
+    const bool whole = vis.fully_visible[*idx];
+    if (v) {
       ++visible_frames;
       if (f.valid) ++valid_visible;
       if (in_gap) {
         in_gap = false;
         frames_since_return = 0;
+        partial_frames = 0;
         current = json{{"start_s", gap_start * 1e-9}, {"end_s", f.t_ns * 1e-9},
                        {"duration_s", (f.t_ns - gap_start) * 1e-9}, {"valid_after_loss_max_s", max_valid_after_s}};
       }
-      if (frames_since_return >= 0) {
+      if (frames_since_return >= 0 && !whole && frames_since_return == 0) ++partial_frames;
+      if (frames_since_return >= 0 && (whole || frames_since_return > 0)) {
         ++frames_since_return;
+        current["cut_by_border_frames"] = partial_frames;
         const bool fresh = f.valid && f.target != TargetKind::none;
         if (fresh || frames_since_return > 1000) {
           current["reacquired_after_frames"] = fresh ? frames_since_return : -1;

@@ -33,7 +33,8 @@ struct RunInfo {
 /// Whether the target was in view at each frame, from a renderer truth file.
 struct Visibility {
   std::vector<std::int64_t> t_ns;
-  std::vector<bool> visible;
+  std::vector<bool> visible;        ///< the target's centre is inside the image
+  std::vector<bool> fully_visible;  ///< the whole big target is (at any rotation)
 };
 
 nlohmann::json make_summary(const RunInfo& info, const std::vector<Fix>& fixes, const std::vector<FrameFacts>& facts,

@@ -98,6 +98,14 @@ struct DetectorParams {
   /// resolution (flood fill in a small window) before refinement: decimation erodes them
   /// too much to trust their size. Larger = more robust sizes, slightly more time.
   double full_res_seed_below_px = 48.0;
+  /// Targets at least this large (px) get a perspective refinement: sub-pixel points on
+  /// the arrow's 7 edges, line fits, vertices, homography; centre = H(0,0) and angle =
+  /// H's image of the arrow axis at the centre. Needed under tilt, where the dark mass
+  /// centroid drifts from the projected centre (grows with size × tilt) and a rigid
+  /// template cannot follow the shear. 0 disables.
+  double homography_min_px = 16.0;
+  /// Edge samples per arrow edge for the perspective refinement.
+  int edge_samples = 10;
   /// Centre/size refinement passes (darkness-weighted centroid over the target disc).
   int refine_iterations = 3;
 
@@ -169,6 +177,9 @@ class Detector {
   void reset();  ///< forget the lock and the big/small state
 
   const DetectorParams& params() const noexcept { return p_; }
+  /// Template k of the bank (rotation k·angle_step_deg) as an 8-bit image, grey outside
+  /// the correlation mask; for documentation (tvp-target) and tests.
+  cv::Mat template_image(int k) const;
   int template_count() const noexcept { return n_angles_; }
 
   // ---- internals exposed for tests and benchmarks ----
@@ -198,6 +209,7 @@ class Detector {
   int find(int i) noexcept;
   bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
   bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
+  bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;
   void correlate(Candidate& cand) noexcept;
   double sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept;
 

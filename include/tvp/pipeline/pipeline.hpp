@@ -88,7 +88,7 @@ class Pipeline {
   detector::Detector detector_;
   Smoother smoother_;
   FrameResult result_;
-  /// Last valid fix (for the detector's height hint).
+  /// Last fresh measurement (for the detector's height hint).
   bool have_last_ = false;
   std::int64_t last_t_ns_ = 0;
   double last_height_m_ = 0.0;

@@ -124,6 +124,9 @@ class Renderer {
   void render_rows(const FrameGeometry& g, int v_begin, int v_end, int thread, RenderStats& st);
   double shade(const Eigen::Vector2d& ne, double ground, const int* cand, int n_cand) const noexcept;
   double object_sd(const Object& o, const Eigen::Vector2d& ne) const noexcept;
+  double target_reflectance(const Eigen::Vector2d& ne) const noexcept;
+  bool target_uniform_in_pixel(const FrameGeometry& g, int u, int v, const Eigen::Vector2d& centre_ne,
+                               double fp_max) const noexcept;
   void apply_sensor(const FrameParams& frame, cv::Mat& out);
 
   geometry::CameraModel camera_;
@@ -137,6 +140,7 @@ class Renderer {
   std::vector<float> pixel_size_;   // W·H, side of the pixel in the normalised plane
   std::vector<double> row_y_min_, row_y_max_, col_x_min_, col_x_max_;
   double max_pixel_size_ = 0.0;
+  double target_min_feature_m_ = 0.0;
   std::vector<Object> objects_;
   std::vector<ActiveObject> active_;
   struct RowScratch {

@@ -137,9 +137,11 @@ class TextureField {
     std::uint32_t key;
   };
   static constexpr int kLatticeTable = 4096;  // random lattice values, 16 KB: stays in L1
+  static_assert((kLatticeTable & (kLatticeTable - 1)) == 0, "power of two");
   double octave_value(const Octave& o, const Eigen::Vector2d& ne_m) const noexcept;
   Octave oct_[kMaxOctaves];
   float lattice_[kLatticeTable];
+  std::uint16_t perm_[512];
   int n_ = 0;
   double mean_ = 0.0;
 };

@@ -1,0 +1,332 @@
+// eval_detector: the detector's bars measured on frames from the project's renderer
+// (tvp::sim) with exact truth. Three parts:
+//   A  accuracy: random poses giving target sizes 10–600 px (log-uniform), all rotations,
+//      tilt up to --tilt-deg, noise σ = --noise-dn, motion blur up to --max-blur-px;
+//      half the frames evaluate the big target, half the small one (a detector told to
+//      prefer the small target); full-frame search on every frame;
+//   B  false detections: frames of the default scene without the target (distractors:
+//      lines, rectangles, an "H" pad, shadows) at 5–320 m;
+//   C  landing from 60 m to 0.3 m (renderer's landing scenario) with tracking, checking
+//      the big/small choice of every frame.
+// With --check the exit status is 1 when a bar is missed. CTest runs a small variant.
+//
+//   eval_detector --frames 2000 --no-target-frames 2000 --landing-frames 600 --check
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/core.hpp>
+
+#include "tvp/detector/detector.hpp"
+#include "tvp/geometry/locate.hpp"
+#include "tvp/sim/flight.hpp"
+#include "tvp/sim/renderer.hpp"
+#include "tvp/sim/scene.hpp"
+
+namespace {
+using tvp::TargetKind;
+using tvp::detector::Detector;
+using tvp::detector::DetectorParams;
+namespace geo = tvp::geometry;
+namespace sim = tvp::sim;
+constexpr double kPi = std::numbers::pi;
+constexpr double kDeg = kPi / 180.0;
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto i = static_cast<std::size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+double wrap(double a) {
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
+  return a;
+}
+
+struct Truth {
+  bool ok = false;
+  Eigen::Vector2d center_px;
+  double angle_rad = 0;
+  double size_px = 0;       // apparent side of the evaluated target (sqrt of projected area)
+  bool fully_inside = false;  // the evaluated target's extent is inside the image
+};
+
+// Truth by projecting target-plane points with the geometry library (distortion included).
+Truth truth_for(const geo::CameraModel& cam, const geo::Mount& mount, const sim::Pose& pose, double heading,
+                double side_m) {
+  Truth t;
+  const auto proj = [&](double x, double y) {
+    const Eigen::Vector2d ne = sim::ne_from_target_axes({x, y}, heading);
+    return geo::project_ground_point(cam, mount, pose.attitude, pose.uav_from_target_ned_m, {ne.x(), ne.y(), 0.0});
+  };
+  const auto c = proj(0, 0);
+  const auto up = proj(0, 0.01 * side_m);
+  if (!c || !up) return t;
+  t.center_px = *c;
+  const Eigen::Vector2d d = *up - *c;
+  t.angle_rad = std::atan2(d.x(), -d.y());
+  // Projected area of the square extent (shoelace over its outline), and inside test.
+  double area = 0;
+  bool inside = true;
+  std::vector<Eigen::Vector2d> pts;
+  const int n = 16;
+  for (int side = 0; side < 4; ++side) {
+    for (int i = 0; i < n; ++i) {
+      const double s = -0.5 + static_cast<double>(i) / n;
+      double x = 0, y = 0;
+      switch (side) {
+        case 0: x = s; y = -0.5; break;
+        case 1: x = 0.5; y = s; break;
+        case 2: x = -s; y = 0.5; break;
+        default: x = -0.5; y = -s; break;
+      }
+      const auto p = proj(x * side_m, y * side_m);
+      if (!p) return t;
+      pts.push_back(*p);
+      inside = inside && cam.in_image(*p, 1.0);
+    }
+  }
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const auto& a = pts[i];
+    const auto& b = pts[(i + 1) % pts.size()];
+    area += a.x() * b.y() - b.x() * a.y();
+  }
+  t.size_px = std::sqrt(std::abs(0.5 * area));
+  t.fully_inside = inside;
+  t.ok = true;
+  return t;
+}
+
+struct Bin {
+  int n = 0, found = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Detector evaluation on tvp::sim frames"};
+  int frames = 200, no_target_frames = 100, landing_frames = 200, width = 1920, height = 1080;
+  double min_size = 10, max_size = 600, noise_dn = 3, max_blur = 3, tilt_deg = 20;
+  std::uint64_t seed = 1;
+  bool check = false, verbose = false;
+  app.add_option("--frames", frames, "Part A frames")->capture_default_str();
+  app.add_option("--no-target-frames", no_target_frames, "Part B frames")->capture_default_str();
+  app.add_option("--landing-frames", landing_frames, "Part C frames")->capture_default_str();
+  app.add_option("--min-size-px", min_size)->capture_default_str();
+  app.add_option("--max-size-px", max_size)->capture_default_str();
+  app.add_option("--noise-dn", noise_dn, "Sensor noise σ, DN")->capture_default_str();
+  app.add_option("--max-blur-px", max_blur, "Motion blur length, px")->capture_default_str();
+  app.add_option("--tilt-deg", tilt_deg, "Max roll/pitch, degrees")->capture_default_str();
+  app.add_option("--width-px", width)->capture_default_str();
+  app.add_option("--height-px", height)->capture_default_str();
+  app.add_option("--seed", seed)->capture_default_str();
+  app.add_flag("--check", check, "Exit 1 when a bar is missed");
+  app.add_flag("--verbose", verbose, "Print every miss");
+  CLI11_PARSE(app, argc, argv);
+
+  const tvp::target::TargetSpec spec;
+  const auto cam = geo::CameraModel::from_fov(width, height, 70.0 * kDeg);
+  const geo::Mount mount;
+  const double fx = cam.intrinsics().fx_px;
+  sim::RenderOptions ro;
+  ro.read_noise_dn = noise_dn;  // σ = noise_dn exactly (no shot noise): the bar's condition
+  ro.shot_noise_dn = 0.0;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  bool pass = true;
+  cv::Mat img;
+
+  // ---------------- Part A ----------------
+  {
+    const double heading = 0.4;
+    sim::SceneOptions so;
+    so.seed = seed;
+    sim::Renderer r(cam, mount, sim::make_default_scene(spec, heading, so), ro);
+    DetectorParams pb;
+    pb.fx_px = fx;
+    DetectorParams ps = pb;
+    ps.thresh_val_px2_per_m = 1e-3;  // always prefer the small target when it is found
+    Detector det_big(spec, pb, width, height), det_small(spec, ps, width, height);
+    std::vector<double> c_err, a_err, ms;
+    const double edges[] = {10, 20, 50, 100, 200, 400, 601};
+    Bin bins[2][6];
+    int n_eval = 0, n_found = 0;
+    for (int i = 0; i < frames; ++i) {
+      const bool small = (i % 2) == 1;
+      const double side = small ? spec.small_size_m : spec.big_size_m;
+      Truth t;
+      sim::Pose pose;
+      for (int attempt = 0; attempt < 50; ++attempt) {
+        const double size = min_size * std::pow(max_size / min_size, U(rng));
+        const double h = fx * side / size;
+        pose.attitude = {(2 * U(rng) - 1) * tilt_deg * kDeg, (2 * U(rng) - 1) * tilt_deg * kDeg, (2 * U(rng) - 1) * kPi};
+        // Offset so the target lands anywhere in the middle 80 % of the view.
+        const double fx_m = h * 0.5 * width / fx * 0.8, fy_m = h * 0.5 * height / fx * 0.8;
+        pose.uav_from_target_ned_m = {(2 * U(rng) - 1) * fy_m, (2 * U(rng) - 1) * fx_m, -h};
+        t = truth_for(cam, mount, pose, heading, side);
+        if (t.ok && t.fully_inside && t.size_px >= min_size && t.size_px <= max_size) break;
+        t.ok = false;
+      }
+      if (!t.ok) continue;
+      sim::FrameParams fp;
+      fp.pose = pose;
+      const double blur = max_blur * U(rng), bdir = 2 * kPi * U(rng);
+      fp.blur_px = {blur * std::cos(bdir), blur * std::sin(bdir)};
+      fp.noise_seed = seed * 1000003 + static_cast<std::uint64_t>(i);
+      r.render(fp, img);
+      Detector& det = small ? det_small : det_big;
+      det.reset();
+      const auto& d = det.detect(img, -pose.uav_from_target_ned_m.z());
+      const TargetKind want = small ? TargetKind::small : TargetKind::big;
+      const double ce = (d.center_px - t.center_px).norm();
+      const bool ok = d.found && d.target == want && ce < std::max(3.0, 0.1 * t.size_px);
+      ++n_eval;
+      int b = 0;
+      while (b < 5 && t.size_px >= edges[b + 1]) ++b;
+      ++bins[small][b].n;
+      if (ok) {
+        ++n_found;
+        ++bins[small][b].found;
+        c_err.push_back(ce);
+        a_err.push_back(std::abs(wrap(d.angle_rad - t.angle_rad)) / kDeg);
+        ms.push_back(d.timings.total_ms);
+        if (verbose) {
+          std::printf("  ok: %s size %.1f (det %.1f) tilt %.1f/%.1f blur %.1f c_err %.3f a_err %.3f score %.3f\n",
+                      small ? "small" : "big", t.size_px, d.size_px, pose.attitude.roll_rad / kDeg,
+                      pose.attitude.pitch_rad / kDeg, blur, ce, a_err.back(), d.score);
+        }
+      } else if (verbose) {
+        std::printf("  miss: %s size %.1f blur %.1f found %d kind %d c_err %.2f score %.3f\n", small ? "small" : "big",
+                    t.size_px, blur, d.found, static_cast<int>(d.target), ce, d.score);
+      }
+    }
+    const double rate = n_eval ? static_cast<double>(n_found) / n_eval : 0;
+    std::printf("A accuracy (%d frames, sizes %.0f-%.0f px, tilt <= %.0f deg, noise %.1f DN, blur <= %.1f px)\n", n_eval,
+                min_size, max_size, tilt_deg, noise_dn, max_blur);
+    for (int k = 0; k < 2; ++k) {
+      std::printf("  %s:", k ? "small" : "big  ");
+      for (int b = 0; b < 6; ++b) {
+        std::printf(" [%3.0f,%3.0f) %d/%d", edges[b], edges[b + 1], bins[k][b].found, bins[k][b].n);
+      }
+      std::printf("\n");
+    }
+    const double cm = quantile(c_err, 0.5), c95 = quantile(c_err, 0.95);
+    const double am = quantile(a_err, 0.5), a95 = quantile(a_err, 0.95);
+    std::printf("  detection rate %.2f %% (bar >= 99 %%)\n", 100 * rate);
+    std::printf("  centre error median %.3f px (bar <= 0.2), p95 %.3f px (bar <= 0.7)\n", cm, c95);
+    std::printf("  angle error median %.3f deg (bar <= 0.5), p95 %.3f deg (bar <= 2)\n", am, a95);
+    std::printf("  full-frame detect time median %.2f ms, p95 %.2f ms (this machine, incl. contention)\n",
+                quantile(ms, 0.5), quantile(ms, 0.95));
+    pass = pass && rate >= 0.99 && cm <= 0.2 && c95 <= 0.7 && am <= 0.5 && a95 <= 2.0;
+  }
+
+  // ---------------- Part B ----------------
+  {
+    sim::SceneOptions so;
+    so.seed = seed + 17;
+    so.target_present = false;
+    so.distractors = true;
+    sim::Renderer r(cam, mount, sim::make_default_scene(spec, 0.0, so), ro);
+    DetectorParams p;
+    p.fx_px = fx;
+    Detector det(spec, p, width, height);
+    int false_det = 0, n = 0;
+    for (int i = 0; i < no_target_frames; ++i) {
+      const double h = 5.0 * std::pow(320.0 / 5.0, U(rng));
+      sim::FrameParams fp;
+      fp.pose.attitude = {(2 * U(rng) - 1) * tilt_deg * kDeg, (2 * U(rng) - 1) * tilt_deg * kDeg, (2 * U(rng) - 1) * kPi};
+      fp.pose.uav_from_target_ned_m = {(2 * U(rng) - 1) * 80.0, (2 * U(rng) - 1) * 80.0, -h};
+      const double blur = max_blur * U(rng);
+      fp.blur_px = {blur, 0.0};
+      fp.noise_seed = seed * 7777 + static_cast<std::uint64_t>(i);
+      r.render(fp, img);
+      // Half the frames with the true height as hint, half without (the weaker check).
+      det.reset();
+      const auto& d = det.detect(img, (i % 2) ? h : -1.0);
+      ++n;
+      if (d.found) {
+        ++false_det;
+        if (verbose) {
+          std::printf("  false: h %.1f at %.1f,%.1f size %.1f score %.3f\n", h, d.center_px.x(), d.center_px.y(),
+                      d.size_px, d.score);
+        }
+      }
+    }
+    std::printf("B target-free frames with distractors: %d detections in %d frames (bar 0)\n", false_det, n);
+    pass = pass && false_det == 0;
+  }
+
+  // ---------------- Part C ----------------
+  if (landing_frames > 0) {
+    const double heading = -1.1;
+    sim::SceneOptions so;
+    so.seed = seed + 5;
+    sim::Renderer r(cam, mount, sim::make_default_scene(spec, heading, so), ro);
+    sim::ScenarioSpec sc;
+    sc.kind = sim::ScenarioKind::landing;
+    sc.start_height_m = 60.0;
+    sc.end_height_m = 0.3;
+    sc.duration_s = landing_frames / 30.0;
+    sc.seed = seed;
+    const auto traj = sim::make_trajectory(sc, cam);
+    DetectorParams p;
+    p.fx_px = fx;
+    Detector det(spec, p, width, height);
+    // Expected choice from eq. 6 on the true height: big above the upper switch height,
+    // small below the lower one, either inside the hysteresis band; small whenever the
+    // big target is not entirely in the image.
+    const double A = fx * fx * spec.big_size_m * spec.big_size_m;  // area·h² of the big target
+    const double h_to_small = std::cbrt(A / (p.thresh_val_px2_per_m * (1 + p.switch_hysteresis)));
+    const double h_to_big = std::cbrt(A / (p.thresh_val_px2_per_m * (1 - p.switch_hysteresis)));
+    int n = 0, found = 0, correct = 0, switches = 0, tracking = 0;
+    TargetKind prev = TargetKind::none;
+    for (int i = 0; i < landing_frames; ++i) {
+      const double ts = i / 30.0;
+      sim::FrameParams fp;
+      fp.pose = traj->pose(ts);
+      fp.noise_seed = seed * 31 + static_cast<std::uint64_t>(i);
+      r.render(fp, img);
+      const double h = -fp.pose.uav_from_target_ned_m.z();
+      const Truth tb = truth_for(cam, mount, fp.pose, heading, spec.big_size_m);
+      const Truth ts_ = truth_for(cam, mount, fp.pose, heading, spec.small_size_m);
+      const auto& d = det.detect(img, h);
+      ++n;
+      tracking += d.mode == tvp::SearchMode::tracking;
+      if (d.found) ++found;
+      bool ok = false;
+      if (d.found) {
+        const bool big_ok = tb.ok && tb.fully_inside;
+        const bool want_small = !big_ok || h < h_to_small;
+        const bool want_big = big_ok && h > h_to_big;
+        ok = (d.target == TargetKind::small && !want_big) || (d.target == TargetKind::big && !want_small);
+        const Truth& tt = d.target == TargetKind::small ? ts_ : tb;
+        ok = ok && tt.ok && (d.center_px - tt.center_px).norm() < std::max(3.0, 0.1 * tt.size_px);
+        if (prev != TargetKind::none && d.target != prev) ++switches;
+        prev = d.target;
+      } else if (!ts_.ok || !ts_.fully_inside) {
+        ok = true;  // nothing fully in view: no detection is right
+      }
+      correct += ok;
+      if (!ok && verbose) {
+        std::printf("  landing miss: frame %d h %.2f found %d kind %d mode %d big_inside %d\n", i, h, d.found,
+                    static_cast<int>(d.target), static_cast<int>(d.mode), tb.fully_inside);
+      }
+    }
+    std::printf("C landing 60 m -> 0.3 m: %d frames, found %d, choice correct %d (bar: all), switches %d, tracking %d frames;"
+                " switch heights %.1f m (to small) / %.1f m (to big)\n",
+                n, found, correct, switches, tracking, h_to_small, h_to_big);
+    pass = pass && correct == n && switches <= 1;
+  }
+  std::printf("%s\n", pass ? "ALL BARS MET" : "SOME BARS MISSED");
+  return (check && !pass) ? 1 : 0;
+}

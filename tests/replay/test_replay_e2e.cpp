@@ -1,0 +1,313 @@
+// End-to-end bars of issue 4, through the real command-line tools: tvp-sim renders a
+// short flight, tvp-replay runs the pipeline over it with --reference truth.csv, and the
+// figures in summary.json (or fixes.csv) are checked. Flights are rendered into the build
+// tree once and reused while tvp-sim and the command line are unchanged.
+//
+// Flights are short to keep CI fast; where that changes what a bar measures the test says
+// so (e.g. the landing descends far faster than a real one).
+
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tvp/recording/files.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const std::string kSim = TVP_SIM_EXE;
+const std::string kReplay = TVP_REPLAY_EXE;
+const fs::path kDir = TVP_E2E_DIR;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Runs a shell command, stdout+stderr into log; returns the exit status.
+int run(const std::string& cmd, const fs::path& log) {
+  const int rc = std::system((cmd + " > '" + log.string() + "' 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : 128;
+}
+
+/// Renders (or reuses) a flight; args are tvp-sim options besides --out.
+fs::path render(const std::string& name, const std::string& args) {
+  fs::create_directories(kDir);
+  const fs::path dir = kDir / name;
+  struct stat st {};
+  ::stat(kSim.c_str(), &st);
+  const std::string stamp = args + "\n" + std::to_string(st.st_mtime) + "\n";
+  if (fs::exists(dir / ".rendered") && slurp(dir / ".rendered") == stamp) return dir;
+  fs::remove_all(dir);
+  const fs::path log = kDir / (name + ".sim.log");
+  const int rc = run(kSim + " --out '" + dir.string() + "' " + args, log);
+  if (rc != 0) {
+    ADD_FAILURE() << "tvp-sim failed (" << rc << "):\n" << slurp(log);
+    return dir;
+  }
+  std::ofstream(dir / ".rendered") << stamp;
+  return dir;
+}
+
+/// Replays with --reference truth.csv; returns summary.json (empty on failure).
+json replay(const fs::path& rec, const std::string& out_name, const std::string& extra = "") {
+  const fs::path out = kDir / out_name;
+  fs::remove_all(out);
+  const fs::path log = kDir / (out_name + ".replay.log");
+  const int rc = run(kReplay + " '" + rec.string() + "' --reference '" + (rec / "truth.csv").string() + "' --out '" +
+                         out.string() + "' " + extra,
+                     log);
+  if (rc != 0) {
+    ADD_FAILURE() << "tvp-replay failed (" << rc << "):\n" << slurp(log);
+    return json{};
+  }
+  std::cout << slurp(log);  // the table, for the test log
+  return json::parse(slurp(out / "summary.json"));
+}
+
+double hrms(const json& s) { return s.at("reference").at("horizontal_m").at("rms").get<double>(); }
+
+TEST(ReplayE2E, Hover220ExactTelemetry) {
+  // The paper's camera (1920×1080, 70°); 1 s of hover keeps the render under ~30 s.
+  const fs::path rec = render("hover220_exact", "--scenario hover --height-m 220 --width 1920 --height 1080 "
+                                                "--duration-s 1 --noise-model none --seed 11");
+  const json s = replay(rec, "hover220_exact.out");
+  ASSERT_FALSE(s.is_null());
+  EXPECT_GE(s["availability"].get<double>(), 0.95);
+  EXPECT_LE(hrms(s), 0.10);
+
+  // Deterministic: the same input gives a byte-identical fixes.csv.
+  const json again = replay(rec, "hover220_exact.again");
+  ASSERT_FALSE(again.is_null());
+  const std::string a = slurp(kDir / "hover220_exact.out" / "fixes.csv");
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, slurp(kDir / "hover220_exact.again" / "fixes.csv"));
+}
+
+TEST(ReplayE2E, Hover220PaperNoise) {
+  const fs::path rec = render("hover220_noise", "--scenario hover --height-m 220 --width 1920 --height 1080 "
+                                                "--duration-s 1 --noise-model paper --seed 12");
+  const json s = replay(rec, "hover220_noise.out");
+  ASSERT_FALSE(s.is_null());
+  EXPECT_GE(s["availability"].get<double>(), 0.95);
+  EXPECT_LE(hrms(s), 1.0);
+}
+
+TEST(ReplayE2E, Hover320PaperNoise) {
+  const fs::path rec = render("hover320_noise", "--scenario hover --height-m 320 --width 1920 --height 1080 "
+                                                "--duration-s 1 --noise-model paper --seed 13");
+  const json s = replay(rec, "hover320_noise.out");
+  ASSERT_FALSE(s.is_null());
+  EXPECT_GE(s["availability"].get<double>(), 0.95);
+  EXPECT_LE(hrms(s), 1.4);
+}
+
+TEST(ReplayE2E, Landing60To0p3) {
+  // 640×360 and 6 s instead of a minute: the descent reaches ~40 m/s high up, so the
+  // vertical step limit is raised for this flight (2 m per frame); the horizontal and
+  // heading limits stay at their defaults.
+  const fs::path rec = render("landing", "--scenario landing --start-height-m 60 --end-height-m 0.3 --width 640 "
+                                         "--height 360 --duration-s 6 --max-supersample 3 --seed 14");
+  const json s = replay(rec, "landing.out", "--set smoothing.step_v_m=2.0");
+  ASSERT_FALSE(s.is_null());
+  EXPECT_GE(s["availability"].get<double>(), 0.99);
+  EXPECT_LE(s["reference"]["heading_deg"]["rms"].get<double>(), 0.5);
+  bool checked = false;
+  for (const json& b : s["reference"]["height_bands"]) {
+    if (b["lo_m"].get<double>() == 0.0 && b["hi_m"].get<double>() == 5.0) {
+      EXPECT_GT(b["horizontal_m"]["count"].get<int>(), 30);
+      EXPECT_LE(b["horizontal_m"]["rms"].get<double>(), 0.05);
+      checked = true;
+    }
+  }
+  EXPECT_TRUE(checked) << "no 0-5 m band in the summary";
+  // Both targets were used (the big/small switch happened).
+  EXPECT_GT(s["targets"]["big"].get<int>(), 0);
+  EXPECT_GT(s["targets"]["small"].get<int>(), 0);
+}
+
+TEST(ReplayE2E, AttitudeLagInterpolationAtExposureTime) {
+  // Rocking ±5° at 0.5 Hz at 220 m, 50 Hz attitude, exact values: the only error left is
+  // the time alignment. The same flight with the newest sample before the exposure
+  // instead of the slerp shows what interpolation gains.
+  const fs::path rec = render("rocking220", "--scenario hover --height-m 220 --width 1280 --height 720 --duration-s 2 "
+                                            "--rock-deg 5 --rock-hz 0.5 --noise-model none --seed 15");
+  const json s = replay(rec, "rocking220.out");
+  ASSERT_FALSE(s.is_null());
+  const json latest = replay(rec, "rocking220.latest", "--set telemetry.attitude_mode=latest");
+  ASSERT_FALSE(latest.is_null());
+  std::cout << "rocking ±5° at 220 m: horizontal RMS " << hrms(s) << " m interpolated, " << hrms(latest)
+            << " m with the latest sample\n";
+  EXPECT_GE(s["availability"].get<double>(), 0.95);
+  EXPECT_LE(hrms(s), 1.0);
+  EXPECT_LT(hrms(s), hrms(latest));
+}
+
+TEST(ReplayE2E, TargetLeavesTheImage) {
+  // 20 m, 320×180: the `leave` scenario is out of view for ~27 % of the flight: 3 s+ of 12 s.
+  const fs::path rec = render("leave", "--scenario leave --height-m 20 --width 320 --height 180 --duration-s 12 "
+                                       "--seed 16");
+  const json s = replay(rec, "leave.out");
+  ASSERT_FALSE(s.is_null());
+  const json& v = s["visibility"];
+  ASSERT_FALSE(v.is_null());
+  ASSERT_GE(v["invisible_episodes"].size(), 1u);
+  for (const json& e : v["invisible_episodes"]) {
+    EXPECT_GE(e["duration_s"].get<double>(), 3.0);
+    EXPECT_LE(e["valid_after_loss_max_s"].get<double>(), 0.2 + 1e-9);  // the default hold_s
+    const int frames = e["reacquired_after_frames"].get<int>();
+    EXPECT_GE(frames, 1);
+    EXPECT_LE(frames, 3);
+  }
+  EXPECT_EQ(v["valid_fixes_target_invisible_beyond_hold"].get<int>(), 0);
+}
+
+TEST(ReplayE2E, SixtySecondsWithoutTargetGiveNoValidFix) {
+  // Textured ground with lines, target-sized rectangles, a helipad and shadows, 30 m up.
+  const fs::path rec = render("no_target", "--scenario no-target --height-m 30 --width 320 --height 180 "
+                                           "--duration-s 60 --seed 17");
+  const json s = replay(rec, "no_target.out", "--quiet");
+  ASSERT_FALSE(s.is_null());
+  EXPECT_EQ(s["frames"].get<int>(), 1800);
+  EXPECT_EQ(s["valid_fixes"].get<int>(), 0);
+}
+
+// ---- bad input: one clear line naming the file, exit code != 0, nothing written ----
+
+struct Outcome {
+  int rc = 0;
+  std::string error_line;  ///< the "tvp-replay: error:" line
+  int error_lines = 0;
+  bool out_exists = false;
+};
+
+Outcome replay_bad(const fs::path& rec, const std::string& name, const std::string& extra = "") {
+  const fs::path out = kDir / name;
+  fs::remove_all(out);
+  const fs::path log = kDir / (name + ".log");
+  Outcome o;
+  o.rc = run(kReplay + " '" + rec.string() + "' --out '" + out.string() + "' " + extra, log);
+  std::istringstream lines(slurp(log));
+  for (std::string l; std::getline(lines, l);) {
+    if (l.find("error") != std::string::npos) {
+      ++o.error_lines;
+      o.error_line = l;
+    }
+  }
+  o.out_exists = fs::exists(out);
+  return o;
+}
+
+fs::path copy_recording(const fs::path& src, const std::string& name) {
+  const fs::path dst = kDir / name;
+  fs::remove_all(dst);
+  fs::copy(src, dst, fs::copy_options::recursive);
+  return dst;
+}
+
+void rewrite(const fs::path& file, const std::string& text) { std::ofstream(file, std::ios::binary) << text; }
+
+TEST(ReplayE2E, BadInputGivesOneLineErrorsAndWritesNothing) {
+  const fs::path good = render("small", "--scenario hover --height-m 20 --width 320 --height 180 --duration-s 1 --seed 18");
+  {
+    const Outcome o = replay_bad(good, "small.ok.out");
+    EXPECT_EQ(o.rc, 0) << o.error_line;
+    EXPECT_TRUE(o.out_exists);
+  }
+  {  // telemetry.csv without its yaw_deg column
+    const fs::path rec = copy_recording(good, "bad_columns");
+    std::istringstream in(slurp(rec / "telemetry.csv"));
+    std::string out, line;
+    while (std::getline(in, line)) {
+      // Columns t_ns,roll_deg,pitch_deg,yaw_deg,baro_alt_m: drop the fourth cell.
+      std::vector<std::string> cells;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+      if (line.back() == ',') cells.emplace_back();
+      cells.erase(cells.begin() + 3);
+      for (std::size_t i = 0; i < cells.size(); ++i) out += (i ? "," : "") + cells[i];
+      out += "\n";
+    }
+    rewrite(rec / "telemetry.csv", out);
+    const Outcome o = replay_bad(rec, "bad_columns.out");
+    EXPECT_NE(o.rc, 0);
+    EXPECT_EQ(o.error_lines, 1) << o.error_line;
+    EXPECT_NE(o.error_line.find("telemetry.csv"), std::string::npos) << o.error_line;
+    EXPECT_NE(o.error_line.find("yaw_deg"), std::string::npos) << o.error_line;
+    EXPECT_FALSE(o.out_exists);
+  }
+  {  // frames.csv with two timestamps swapped
+    const fs::path rec = copy_recording(good, "bad_order");
+    std::istringstream in(slurp(rec / "frames.csv"));
+    std::vector<std::string> rows;
+    for (std::string l; std::getline(in, l);) rows.push_back(l);
+    ASSERT_GT(rows.size(), 6u);
+    auto t_of = [](const std::string& r) { return r.substr(r.find(',') + 1); };
+    const std::string t4 = t_of(rows[4]), t5 = t_of(rows[5]);
+    rows[4] = "3," + t5;
+    rows[5] = "4," + t4;
+    std::string text;
+    for (const auto& r : rows) text += r + "\n";
+    rewrite(rec / "frames.csv", text);
+    const Outcome o = replay_bad(rec, "bad_order.out");
+    EXPECT_NE(o.rc, 0);
+    EXPECT_EQ(o.error_lines, 1) << o.error_line;
+    EXPECT_NE(o.error_line.find("frames.csv"), std::string::npos) << o.error_line;
+    EXPECT_FALSE(o.out_exists);
+  }
+  {  // video cut to half its size
+    const fs::path rec = copy_recording(good, "bad_video");
+    const fs::path video = rec / "video.mkv";
+    if (fs::exists(video)) {
+      fs::resize_file(video, fs::file_size(video) / 2);
+    } else {  // PNG sequence: drop the last frames
+      std::vector<fs::path> pngs;
+      for (const auto& e : fs::directory_iterator(rec / "frames")) pngs.push_back(e.path());
+      std::sort(pngs.begin(), pngs.end());
+      for (std::size_t i = pngs.size() / 2; i < pngs.size(); ++i) fs::remove(pngs[i]);
+    }
+    const Outcome o = replay_bad(rec, "bad_video.out");
+    EXPECT_NE(o.rc, 0);
+    EXPECT_EQ(o.error_lines, 1) << o.error_line;
+    EXPECT_TRUE(o.error_line.find("video.mkv") != std::string::npos ||
+                o.error_line.find("frames") != std::string::npos)
+        << o.error_line;
+    EXPECT_FALSE(o.out_exists);
+  }
+  {  // unknown key in config.toml, and in --set
+    const fs::path rec = copy_recording(good, "bad_config");
+    std::string cfg = slurp(rec / "config.toml");
+    cfg += "\n[smoothing]\nstep_hm = 0.3\n";
+    rewrite(rec / "config.toml", cfg);
+    Outcome o = replay_bad(rec, "bad_config.out");
+    EXPECT_NE(o.rc, 0);
+    EXPECT_EQ(o.error_lines, 1) << o.error_line;
+    EXPECT_NE(o.error_line.find("config.toml:"), std::string::npos) << o.error_line;
+    EXPECT_NE(o.error_line.find("[smoothing] step_hm: unknown key"), std::string::npos) << o.error_line;
+    EXPECT_FALSE(o.out_exists);
+
+    o = replay_bad(good, "bad_set.out", "--set detector.min_scor=0.5");
+    EXPECT_NE(o.rc, 0);
+    EXPECT_NE(o.error_line.find("--set detector.min_scor=0.5: [detector] min_scor: unknown key"), std::string::npos)
+        << o.error_line;
+    EXPECT_FALSE(o.out_exists);
+  }
+}
+
+}  // namespace

@@ -1,0 +1,107 @@
+// tvp-sim end to end: the recording it writes is valid for the reader, its truth is
+// consistent with its frames, and the same seed gives byte-identical output.
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "tvp/recording/recording.hpp"
+
+#ifndef TVP_SIM_EXE
+#error "TVP_SIM_EXE must name the tvp-sim executable"
+#endif
+
+namespace tvp::recording {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class SimCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() / "tvp-sim-cli-test";
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+  int run(const std::string& args) {
+    const std::string cmd = std::string(TVP_SIM_EXE) + " " + args + " > " + (root_ / "log.txt").string() + " 2>&1";
+    return std::system(cmd.c_str());
+  }
+  fs::path root_;
+};
+
+TEST_F(SimCli, LandingRecordingIsValidConsistentAndDeterministic) {
+  const std::string common = "--scenario landing --start-height-m 20 --end-height-m 2 --width 320 --height 180 "
+                             "--duration-s 1 --seed 11 --threads 2";
+  ASSERT_EQ(run(common + " --out " + (root_ / "a").string()), 0) << slurp(root_ / "log.txt");
+  ASSERT_EQ(run(common + " --out " + (root_ / "b").string()), 0) << slurp(root_ / "log.txt");
+  for (const char* f : {"frames.csv", "telemetry.csv", "truth.csv", "config.toml"})
+    EXPECT_EQ(slurp(root_ / "a" / f), slurp(root_ / "b" / f)) << f << " differs between identical runs";
+
+  RecordingReader ra((root_ / "a").string()), rb((root_ / "b").string());
+  ASSERT_EQ(ra.frames().size(), 30u);
+  const auto truth = ra.read_truth();
+  ASSERT_TRUE(truth.has_value());
+  ASSERT_EQ(truth->size(), ra.frames().size());
+  for (std::size_t i = 0; i < truth->size(); ++i) {
+    EXPECT_EQ((*truth)[i].t_ns, ra.frames()[i].t_ns);
+    EXPECT_TRUE((*truth)[i].target_visible.value());
+  }
+  EXPECT_NEAR(-(*truth)[0].uav_ned_m->z(), 20.0, 2.0);  // 17 ms into a fast descent
+  // Telemetry covers every frame; baro is the height above the platform plus its error.
+  EXPECT_LT(ra.telemetry().attitude.front().t_ns, ra.frames().front().t_ns);
+  EXPECT_GT(ra.telemetry().attitude.back().t_ns, ra.frames().back().t_ns);
+  EXPECT_NEAR(ra.telemetry().height.front().height_m, 20.0, 2.0);
+  cv::Mat ga, gb;
+  FrameRow row;
+  int n = 0;
+  while (ra.next(ga, row)) {
+    ASSERT_TRUE(rb.next(gb, row));
+    EXPECT_EQ(cv::norm(ga, gb, cv::NORM_INF), 0.0) << "frame " << n;
+    ASSERT_EQ(ga.cols, 320);
+    // The target's centre (the arrow's dark body) is dark in the image.
+    const auto& px = *(*truth)[n].target_px;
+    EXPECT_LT(ga.at<std::uint8_t>(static_cast<int>(std::lround(px.y())), static_cast<int>(std::lround(px.x()))), 90)
+        << "frame " << n;
+    ++n;
+  }
+  EXPECT_EQ(n, 30);
+  // The recording's config.toml is in the daemon's schema.
+  const std::string cfg = slurp(root_ / "a" / "config.toml");
+  for (const char* key : {"[camera]", "width_px = 320", "[mount]", "[target]", "big_size_m", "[survey]", "heading_deg"})
+    EXPECT_NE(cfg.find(key), std::string::npos) << key;
+}
+
+TEST_F(SimCli, NoTargetScenarioAndErrors) {
+  ASSERT_EQ(run("--scenario no-target --height-m 30 --width 160 --height 120 --duration-s 0.2 --noise-model none "
+                "--format png --out " +
+                (root_ / "n").string()),
+            0)
+      << slurp(root_ / "log.txt");
+  RecordingReader r((root_ / "n").string());
+  const auto truth = r.read_truth();
+  ASSERT_TRUE(truth.has_value());
+  for (const auto& t : *truth) EXPECT_FALSE(t.target_visible.value());
+  EXPECT_TRUE(fs::is_directory(root_ / "n" / "frames"));
+  // Refuses to overwrite a recording; rejects unknown scenarios with a message.
+  EXPECT_NE(run("--scenario hover --width 160 --height 120 --duration-s 0.1 --out " + (root_ / "n").string()), 0);
+  EXPECT_NE(slurp(root_ / "log.txt").find("already holds a recording"), std::string::npos) << slurp(root_ / "log.txt");
+  EXPECT_NE(run("--scenario crash --out " + (root_ / "c").string()), 0);
+  EXPECT_NE(slurp(root_ / "log.txt").find("--scenario crash"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tvp::recording

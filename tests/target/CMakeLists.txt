@@ -1,0 +1,1 @@
+tvp_add_test(test_target SOURCES test_target.cpp DEPS tvp::target)
