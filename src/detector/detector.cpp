@@ -243,6 +243,10 @@ void Detector::binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int 
   // Tile minima and maxima: vertical min/max over the tile's rows, then per tile.
   const int T = p_.tile_px;
   const int tw = (w + T - 1) / T, th = (h + T - 1) / T;
+  region_ = roi;
+  cur_dec_ = dec;
+  tiles_w_ = tw;
+  tiles_h_ = th;
   for (int ty = 0; ty < th; ++ty) {
     const int y0 = ty * T, y1 = std::min(h, y0 + T);
     std::uint8_t* vn = vmin_.data();
@@ -418,11 +422,14 @@ void Detector::binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int 
     const Run& r = runs_[static_cast<std::size_t>(i)];
     if (ci < 0) {
       ci = n_comps_++;
-      comps_[static_cast<std::size_t>(ci)] = Component{0, 0, r.thr, r.c0, r.row, r.c1 - 1, r.row};
+      comps_[static_cast<std::size_t>(ci)] = Component{0, 0, r.thr, 0, 0, r.c0, r.row, r.c1 - 1, r.row};
     }
     Component& c = comps_[static_cast<std::size_t>(ci)];
-    c.area += r.c1 - r.c0;
+    const std::int64_t len = r.c1 - r.c0;
+    c.area += len;
     c.depth += r.depth;
+    c.sx += (static_cast<std::int64_t>(r.c0) + r.c1 - 1) * len / 2;
+    c.sy += static_cast<std::int64_t>(r.row) * len;
     c.x0 = std::min(c.x0, r.c0);
     c.x1 = std::max(c.x1, r.c1 - 1);
     c.y1 = std::max(c.y1, r.row);
@@ -549,6 +556,8 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
     };
     black = rank_value(0.5 * dark_frac * static_cast<double>(n));
     white = rank_value(static_cast<double>(n) - 0.5 * (1.0 - dark_frac) * static_cast<double>(n));
+    out.white = white;
+    out.black = black;
     if (white - black < p_.min_target_contrast_dn) return false;
     const double mass = white * static_cast<double>(n) - static_cast<double>(si);
     if (mass <= 0) return false;
@@ -707,9 +716,20 @@ bool Detector::refine_homography(const cv::Mat& grey, Candidate& cand) const noe
   return true;
 }
 
+// Binarisation threshold of the tile holding full-resolution point (x, y); 0 = none.
+double Detector::threshold_at(double x, double y) const noexcept {
+  const int T = p_.tile_px;
+  const int tx = std::clamp(static_cast<int>((x - region_.x) / cur_dec_) / T, 0, tiles_w_ - 1);
+  const int ty = std::clamp(static_cast<int>((y - region_.y) / cur_dec_) / T, 0, tiles_h_ - 1);
+  return tthr_[static_cast<std::size_t>(ty * tiles_w_ + tx)];
+}
+
 // Resample the candidate's disc to the template grid, normalise (eq. 2) and correlate with
 // the rotated bank (eq. 3–4): coarse pass, then the neighbouring rotations, then a parabola.
-void Detector::correlate(Candidate& cand) noexcept {
+// With local_levels, each sample is first soft-binarised against its tile's threshold,
+// clamp((I − thr)/Δ, −1, 1), Δ = a quarter of the target's contrast: a shadow edge
+// across the target then no longer breaks the normalisation of eq. 2.
+void Detector::correlate(Candidate& cand, bool local_levels) noexcept {
   const double s = cand.size_px;
   const int n = p_.template_px;
   const double px = s / n;
@@ -719,6 +739,7 @@ void Detector::correlate(Candidate& cand) noexcept {
   const double sub = px / ss;
   const double off0 = -0.5 * px + 0.5 * sub;
   const double cx = cand.center_px.x(), cy = cand.center_px.y();
+  const double soft_delta = std::max(4.0, 0.25 * (cand.white - cand.black));
   double sum = 0, sum2 = 0;
   for (int m = 0; m < mask_n_; ++m) {
     const double bx = cx + mask_u_[static_cast<std::size_t>(m)] * s + off0;
@@ -727,7 +748,12 @@ void Detector::correlate(Candidate& cand) noexcept {
     for (int a = 0; a < ss; ++a) {
       for (int b = 0; b < ss; ++b) acc += sample_bilinear(*frame_, bx + b * sub, by + a * sub);
     }
-    const double v = acc / (ss * ss);
+    double v = acc / (ss * ss);
+    if (local_levels) {
+      double t = threshold_at(bx, by);
+      if (t <= 0) t = 0.5 * (cand.white + cand.black);
+      v = std::clamp((v - t) / soft_delta, -1.0, 1.0);
+    }
     sample_[static_cast<std::size_t>(m)] = static_cast<float>(v);
     sum += v;
     sum2 += v * v;
@@ -888,7 +914,26 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
                  c0.x(), c0.y(), s0, static_cast<long>(c.area), static_cast<double>(c.depth) / c.area, bw, bh, ok_refine,
                  cand.center_px.x(), cand.center_px.y(), cand.size_px, cand.white, cand.black);
 #endif
-    if (!ok_refine) continue;
+    if (!ok_refine) {
+      // The darkness mass assumes one white level over the target; a shadow edge across
+      // it breaks that. Fall back to the binary component (decimated, or the full-
+      // resolution seed), whose threshold follows the shadow.
+      if (!(cand.white - cand.black >= p_.min_target_contrast_dn)) continue;
+      if (s0 < p_.full_res_seed_below_px) {
+        cand.center_px = c_seed;
+        cand.size_px = s0;
+      } else {
+        const double ca = static_cast<double>(c.area);
+        cand.center_px = Eigen::Vector2d(region.x + static_cast<double>(c.sx) / ca * dec + 0.5 * (dec - 1),
+                                         region.y + static_cast<double>(c.sy) / ca * dec + 0.5 * (dec - 1));
+        cand.size_px = std::sqrt(ca / target::kDarkAreaFraction) * dec + dec;
+      }
+      const double rd = kDiscRadius * cand.size_px;
+      if (cand.center_px.x() - rd < 0 || cand.center_px.y() - rd < 0 || cand.center_px.x() + rd > width_ - 1 ||
+          cand.center_px.y() + rd > height_ - 1) {
+        continue;
+      }
+    }
     bool dup = false;
     for (int v = 0; v < n_verified_; ++v) {
       const Candidate& o = verified_[static_cast<std::size_t>(v)];
@@ -898,17 +943,23 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
       }
     }
     if (dup) continue;
-    correlate(cand);
+    correlate(cand, !ok_refine);
     if (cand.score < p_.min_score + 0.05 && cand.score > p_.min_score - 0.2) {
-      // Blur and ground near the margin bias the mass-based size; a marginal score is
-      // retried at the seed's size and ±12 % before the candidate is given up.
+      // Blur and ground near the margin bias the mass-based size, uneven light the
+      // normalisation: a marginal score is retried at the seed's size and with local
+      // levels before the candidate is given up.
       const double s_ref = cand.size_px;
-      for (const double s_try : {s0, 0.88 * s_ref, 1.13 * s_ref}) {
-        Candidate alt = cand;
-        alt.size_px = s_try;
-        correlate(alt);
-        if (alt.score > cand.score) cand = alt;
+      Candidate best = cand;
+      for (const bool local : {false, true}) {
+        for (const double s_try : {s_ref, s0}) {
+          if (!local && s_try == s_ref) continue;
+          Candidate alt = cand;
+          alt.size_px = s_try;
+          correlate(alt, local);
+          if (alt.score > best.score) best = alt;
+        }
       }
+      cand = best;
     }
 #ifdef TVP_DETECTOR_DEBUG
     std::fprintf(stderr, "   score %.3f angle %.2f\n", cand.score, cand.angle_rad * 180 / kPi);

@@ -350,6 +350,12 @@ std::int64_t MavlinkReader::map_fc_ns(std::int64_t fc_ns, std::int64_t rx_ns) {
 }
 
 void MavlinkReader::dispatch(std::int64_t rx_ns, MavlinkSink& sink) {
+  const int resets_before = sync_.resets();
+  dispatch_message(rx_ns, sink);
+  if (sync_.resets() != resets_before) sink.on_fc_reboot();
+}
+
+void MavlinkReader::dispatch_message(std::int64_t rx_ns, MavlinkSink& sink) {
   const mavlink_message_t& m = state_->msg;
   ++stats_.frames;
   const bool v1 = (state_->r_status.flags & MAVLINK_STATUS_FLAG_IN_MAVLINK1) != 0;

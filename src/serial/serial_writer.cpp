@@ -128,13 +128,16 @@ void SerialWriter::run() {
         backoff = std::min(backoff * 2, config_.reopen_max);
         continue;
       }
+      bool reconnect = false;
       {
         std::lock_guard lock(mutex_);
         stats_.connected = true;
         ++stats_.opens;
-        if (stats_.opens > 1 || open_failure_logged)
-          log_("serial " + config_.port.device + ": open after " + std::to_string(attempts) + " attempt(s)");
+        reconnect = stats_.opens > 1;
       }
+      // the log handler runs without our lock held (it may call stats())
+      if (reconnect || open_failure_logged)
+        log_("serial " + config_.port.device + ": open after " + std::to_string(attempts) + " attempt(s)");
       backoff = config_.reopen_initial;
       open_failure_logged = false;
       attempts = 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <stdexcept>
 #include <thread>
 
@@ -17,15 +18,21 @@ namespace {
 // A ray this close to the horizon (NED z of the unnormalised ray) is sky: the ground
 // point would be kilometres away and its footprint larger than any scene feature.
 constexpr double kHorizonRayZ = 1e-6;
-// Texture octaves at least this many pixel footprints long are interpolated along the row
-// between samples kCoarseStep pixels apart (d/λ <= 1/16).
-constexpr double kCoarseRatio = 128.0;
-constexpr int kCoarseStep = 8;
+// Texture octaves at least this many interpolation steps long (in pixel footprints) are
+// interpolated along the row (d/λ <= 1/16).
+constexpr double kCoarseRatio = 16.0;
 
 using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// CPU time of the calling thread: render cost independent of how loaded the machine is.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 }  // namespace
@@ -100,6 +107,8 @@ Renderer::Renderer(const geometry::CameraModel& camera, const geometry::Mount& m
   // of its side, its arrow's shaft 0.25; 0.1 · small side is a safe lower bound.
   target_min_feature_m_ = scene_.target.kind == TargetPlacement::Kind::disk ? scene_.target.disk_radius_m
                                                                              : 0.1 * scene_.target.spec.small_size_m;
+  target_cos_ = std::cos(scene_.target.heading_rad);
+  target_sin_ = std::sin(scene_.target.heading_rad);
   build_objects();
   active_.reserve(objects_.size());
   row_cand_.assign(options_.threads, std::vector<int>(objects_.size()));
@@ -284,6 +293,7 @@ void Renderer::activate_objects(const FrameGeometry& g) {
 }
 
 void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int thread, RenderStats& st) {
+  const double cpu0 = thread_cpu_ms();
   std::vector<int>& row_cand = row_cand_[thread];
   std::vector<int>& pix_cand = pix_cand_[thread];
   const Eigen::Matrix3d& R = g.R_nc;
@@ -340,19 +350,25 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
         row_fp_tex[u] = h * s * std::sqrt(rn / r.z()) / r.z();
       }
     }
-    // Pass 2: octaves at least kCoarseRatio footprints long are evaluated every
-    // kCoarseStep pixels and interpolated linearly: the interpolation error of a wave of
-    // length λ sampled every d is (π d/λ)²/2 of its amplitude, < 2 % here, far below noise.
-    const int k_coarse = any_sky ? 0 : texture_.octaves_longer_than(kCoarseRatio * fp_row_max);
-    if (k_coarse > 0) {
-      for (int u0 = 0; u0 < W_; u0 += kCoarseStep) {
-        const int u1 = std::min(u0 + kCoarseStep, W_ - 1);
-        const double c0 = u0 == 0 ? texture_.coarse({row_p[0], row_p[1]}, k_coarse) : row_coarse[u0];
-        const double c1 = texture_.coarse({row_p[2 * u1], row_p[2 * u1 + 1]}, k_coarse);
-        row_coarse[u0] = c0;
-        for (int u = u0 + 1; u < u1; ++u) row_coarse[u] = c0 + (c1 - c0) * (u - u0) / double(u1 - u0);
-        row_coarse[u1] = c1;
-        if (u1 == W_ - 1) break;
+    // Pass 2: octaves much longer than a footprint vary slowly along the row; they are
+    // evaluated every `step` pixels and interpolated linearly. Wavelengths >= 16 steps
+    // (in footprints) keep the interpolation error (π d/λ)²/2 below 2 % of the octave's
+    // amplitude, far below the sensor noise. Each level takes the next band of octaves.
+    int k_coarse = 0;
+    if (!any_sky) {
+      std::fill(row_coarse, row_coarse + W_, 0.0);
+      for (const int step : {8, 4, 2}) {
+        const int k = texture_.octaves_longer_than(kCoarseRatio * step * fp_row_max);
+        if (k <= k_coarse) continue;
+        double c0 = texture_.range({row_p[0], row_p[1]}, k_coarse, k);
+        for (int u0 = 0; u0 < W_ - 1; u0 += step) {
+          const int u1 = std::min(u0 + step, W_ - 1);
+          const double c1 = texture_.range({row_p[2 * u1], row_p[2 * u1 + 1]}, k_coarse, k);
+          for (int u = u0; u < u1; ++u) row_coarse[u] += c0 + (c1 - c0) * (u - u0) / double(u1 - u0);
+          c0 = c1;
+        }
+        row_coarse[W_ - 1] += c0;
+        k_coarse = k;
       }
     }
     for (int u = 0; u < W_; ++u) {
@@ -429,12 +445,13 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
       out[u] = static_cast<float>(value * vig[u]);
     }
   }
+  st.render_cpu_ms += thread_cpu_ms() - cpu0;
 }
 
 double Renderer::target_reflectance(const Eigen::Vector2d& ne) const noexcept {
   const TargetPlacement& tp = scene_.target;
   if (tp.kind == TargetPlacement::Kind::disk) return ne.squaredNorm() <= tp.disk_radius_m * tp.disk_radius_m ? 1.0 : -1.0;
-  const double c = std::cos(tp.heading_rad), s = std::sin(tp.heading_rad);
+  const double c = target_cos_, s = target_sin_;
   return target::reflectance(tp.spec, -ne.x() * s + ne.y() * c, ne.x() * c + ne.y() * s);
 }
 
@@ -542,7 +559,11 @@ void Renderer::render(const FrameParams& frame, cv::Mat& out) {
       workers.emplace_back([&, k] { render_rows(g, k * H_ / T, (k + 1) * H_ / T, k, st[k]); });
     render_rows(g, 0, H_ / T, 0, st[0]);
     for (auto& w : workers) w.join();
-    for (const auto& s : st) stats_.samples += s.samples, stats_.pixels_supersampled += s.pixels_supersampled;
+    for (const auto& s : st) {
+      stats_.samples += s.samples;
+      stats_.pixels_supersampled += s.pixels_supersampled;
+      stats_.render_cpu_ms += s.render_cpu_ms;
+    }
   }
   stats_.render_ms = ms_since(t0);
   const auto t1 = Clock::now();

@@ -125,9 +125,9 @@ double TextureField::band(const Eigen::Vector2d& ne, double footprint_m, int k_b
   return v;
 }
 
-double TextureField::coarse(const Eigen::Vector2d& ne, int k_end) const noexcept {
+double TextureField::range(const Eigen::Vector2d& ne, int k_begin, int k_end) const noexcept {
   double v = 0.0;
-  for (int k = 0; k < std::min(k_end, n_); ++k) v += octave_value(oct_[k], ne);
+  for (int k = std::max(k_begin, 0); k < std::min(k_end, n_); ++k) v += octave_value(oct_[k], ne);
   return v;
 }
 

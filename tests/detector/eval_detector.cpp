@@ -201,9 +201,9 @@ int main(int argc, char** argv) {
         a_err.push_back(std::abs(wrap(d.angle_rad - t.angle_rad)) / kDeg);
         ms.push_back(d.timings.total_ms);
         if (verbose) {
-          std::printf("  ok: %s size %.1f (det %.1f) tilt %.1f/%.1f blur %.1f c_err %.3f a_err %.3f score %.3f\n",
+          std::printf("  ok: %s size %.1f (det %.1f) tilt %.1f/%.1f blur %.1f c_err %.3f a_err %.3f score %.3f W %.0f K %.0f\n",
                       small ? "small" : "big", t.size_px, d.size_px, pose.attitude.roll_rad / kDeg,
-                      pose.attitude.pitch_rad / kDeg, blur, ce, a_err.back(), d.score);
+                      pose.attitude.pitch_rad / kDeg, blur, ce, a_err.back(), d.score, d.white_dn, d.black_dn);
         }
       } else if (verbose) {
         std::printf("  miss: %s size %.1f blur %.1f found %d kind %d c_err %.2f score %.3f\n", small ? "small" : "big",
@@ -257,8 +257,8 @@ int main(int argc, char** argv) {
       if (d.found) {
         ++false_det;
         if (verbose) {
-          std::printf("  false: h %.1f at %.1f,%.1f size %.1f score %.3f\n", h, d.center_px.x(), d.center_px.y(),
-                      d.size_px, d.score);
+          std::printf("  false: h %.1f at %.1f,%.1f size %.1f score %.3f W %.0f K %.0f\n", h, d.center_px.x(),
+                      d.center_px.y(), d.size_px, d.score, d.white_dn, d.black_dn);
         }
       }
     }

@@ -84,7 +84,7 @@ inline void render_synth(cv::Mat& img, const tvp::target::TargetSpec& spec, cons
     const int x1 = std::min(w - 1, static_cast<int>(t.center_px.x() + half));
     const int y0 = std::max(0, static_cast<int>(t.center_px.y() - half));
     const int y1 = std::min(h - 1, static_cast<int>(t.center_px.y() + half));
-    const int ss = 4;
+    const int ss = t.size_px < 120 ? 4 : 2;
     const double cos_tilt = std::cos(t.tilt_rad);
     for (int y = y0; y <= y1; ++y) {
       float* row = g.ptr<float>(y);

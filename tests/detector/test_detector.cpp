@@ -1,93 +1,321 @@
+// Detector tests on synthetic frames (synth.hpp: pattern warped onto textured ground, blur,
+// noise). The bars on the project's renderer are measured by eval_detector.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
-#include <opencv2/imgcodecs.hpp>
 #include "synth.hpp"
 #include "tvp/detector/detector.hpp"
 
 namespace {
+using tvp::SearchMode;
+using tvp::TargetKind;
 using tvp::detector::Detector;
 using tvp::detector::DetectorParams;
 using tvp::testing::render_synth;
 using tvp::testing::SynthScene;
 using tvp::testing::SynthTarget;
+constexpr double kPi = std::numbers::pi;
 
 double angle_diff(double a, double b) {
-  double d = std::fmod(a - b, 2 * std::numbers::pi);
-  if (d > std::numbers::pi) d -= 2 * std::numbers::pi;
-  if (d < -std::numbers::pi) d += 2 * std::numbers::pi;
+  double d = std::fmod(a - b, 2 * kPi);
+  if (d > kPi) d -= 2 * kPi;
+  if (d < -kPi) d += 2 * kPi;
   return d;
 }
 
-TEST(Detector, SweepSizesAndRotations) {
-  tvp::target::TargetSpec spec;
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+TEST(Detector, FindsTargetsFrom10To300PxAtAllRotationsWithBlurAndNoise) {
+  const tvp::target::TargetSpec spec;
   const int w = 640, h = 480;
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> U(0, 1);
   cv::Mat img(h, w, CV_8UC1);
+  Detector det(spec, DetectorParams{}, w, h);
   int found = 0, total = 0;
+  std::vector<double> c_err, a_err;
   for (double size : {10.0, 12.0, 16.0, 24.0, 40.0, 80.0, 160.0, 300.0}) {
-    for (int k = 0; k < 12; ++k) {
+    for (int k = 0; k < 8; ++k) {
       SynthTarget t;
       t.size_px = size;
-      t.angle_rad = U(rng) * 2 * std::numbers::pi - std::numbers::pi;
-      t.center_px = Eigen::Vector2d(w / 2 + (U(rng) - 0.5) * (w - 1.5 * size) * 0.8,
-                                    h / 2 + (U(rng) - 0.5) * (h - 1.5 * size) * 0.8);
+      t.angle_rad = (2 * U(rng) - 1) * kPi;
+      t.center_px = {w / 2 + (U(rng) - 0.5) * (w - 1.5 * size) * 0.8, h / 2 + (U(rng) - 0.5) * (h - 1.5 * size) * 0.8};
       SynthScene sc;
-      sc.seed = 100 + k + static_cast<int>(size);
+      sc.seed = 100 + static_cast<std::uint64_t>(k + 10 * size);
       sc.blur_px = 3 * U(rng);
-      sc.blur_dir_rad = U(rng) * 3.14;
+      sc.blur_dir_rad = kPi * U(rng);
       render_synth(img, spec, t, sc);
-      Detector det(spec, DetectorParams{}, w, h);
-      std::fprintf(stderr, "TRUTH %.1f %.1f\n", t.center_px.x(), t.center_px.y());
+      det.reset();
       const auto& d = det.detect(img, 0);
       ++total;
-      if (!d.found || (d.center_px - t.center_px).norm() > 2.0) {
-        DetectorParams p1; p1.decimate = 1;
-        Detector d1(spec, p1, w, h);
-        const auto& e = d1.detect(img, 0);
-        std::fprintf(stderr, "  dec1: found %d c_err %.3f score %.3f\n", e.found, (e.center_px - t.center_px).norm(), e.score);
-        DetectorParams p2; p2.min_depth_dn = 0; p2.max_candidates=1000; p2.min_fill=0; p2.max_fill=1; p2.max_aspect=10;
-        Detector d2(spec, p2, w, h);
-        const auto& e2 = d2.detect(img, 0);
-        std::fprintf(stderr, "  nofilter: found %d c_err %.3f score %.3f\n", e2.found, (e2.center_px - t.center_px).norm(), e2.score);
-        cv::imwrite("/tmp/miss_" + std::to_string(total) + ".png", img(cv::Rect(std::clamp((int)t.center_px.x()-20,0,w-41), std::clamp((int)t.center_px.y()-20,0,h-41), 40,40)));
+      EXPECT_EQ(d.mode, SearchMode::full);
+      if (d.found && (d.center_px - t.center_px).norm() < 2.0) {
+        ++found;
+        c_err.push_back((d.center_px - t.center_px).norm());
+        a_err.push_back(std::abs(angle_diff(d.angle_rad, t.angle_rad)));
+        EXPECT_NEAR(d.size_px, size, 0.15 * size);
+        EXPECT_GE(d.score, DetectorParams{}.min_score);
       }
-      if (d.found && (d.center_px - t.center_px).norm() < 2.0) ++found;
-      std::fprintf(stderr, "blur %.2f size %6.1f ang %7.2f found %d kind %d c_err %.3f ang_err %.3f s %.2f score %.3f cands %d comps %d\n", sc.blur_px, size,
-                  t.angle_rad * 180 / 3.14159, d.found, static_cast<int>(d.target),
-                  (d.center_px - t.center_px).norm(), angle_diff(d.angle_rad, t.angle_rad) * 180 / 3.14159,
-                  d.size_px, d.score, d.timings.candidates, d.timings.components);
     }
   }
-  EXPECT_GE(found, total * 95 / 100);
+  EXPECT_GE(found, total - 1);
+  EXPECT_LT(median(c_err), 0.1);
+  EXPECT_LT(median(a_err), 0.5 * kPi / 180);
 }
-}  // namespace
-namespace {
-TEST(Detector, TimingFullHd) {
-  tvp::target::TargetSpec spec;
-  const int w = 1920, h = 1080;
+
+TEST(Detector, NoDetectionWithoutTargetAmongDistractors) {
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1);
+  Detector det(spec, DetectorParams{}, w, h);
+  int false_det = 0;
+  for (int i = 0; i < 30; ++i) {
+    SynthTarget t;
+    t.present = false;
+    SynthScene sc;
+    sc.distractors = true;
+    sc.seed = 1000 + static_cast<std::uint64_t>(i);
+    render_synth(img, spec, t, sc);
+    det.reset();
+    false_det += det.detect(img, 0).found;
+  }
+  EXPECT_EQ(false_det, 0);
+}
+
+TEST(Detector, RobustToShadowAcrossTargetAndGainChange) {
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1);
+  for (const auto mode : {tvp::detector::ThresholdMode::adaptive, tvp::detector::ThresholdMode::learned}) {
+    DetectorParams p;
+    p.threshold_mode = mode;
+    Detector det(spec, p, w, h);
+    for (double gain : {1.0, 0.45, 1.1}) {
+      SynthTarget t;
+      t.size_px = 90;
+      t.center_px = {320, 240};  // the shadow edge runs through the centre
+      t.angle_rad = 0.3;
+      SynthScene sc;
+      sc.shadow = true;
+      sc.gain = gain;
+      render_synth(img, spec, t, sc);
+      const auto& d = det.detect(img, 0);
+      EXPECT_TRUE(d.found) << "gain " << gain << " mode " << static_cast<int>(mode) << " score " << d.score;
+      EXPECT_LT((d.center_px - t.center_px).norm(), 1.0) << "gain " << gain;
+    }
+  }
+}
+
+TEST(Detector, SearchModesTrackThenGrowThenFullFrame) {
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1), empty(h, w, CV_8UC1);
+  Detector det(spec, DetectorParams{}, w, h);
+  SynthTarget t;
+  t.size_px = 30;
+  t.center_px = {200, 150};
+  SynthScene sc;
+  render_synth(img, spec, t, sc);
+  t.present = false;
+  render_synth(empty, spec, t, sc);
+
+  const auto& d0 = det.detect(img, 0);
+  ASSERT_TRUE(d0.found);
+  EXPECT_EQ(d0.mode, SearchMode::full);
+  EXPECT_EQ(d0.search_region, cv::Rect(0, 0, w, h));
+  const auto& d1 = det.detect(img, 0);
+  ASSERT_TRUE(d1.found);
+  EXPECT_EQ(d1.mode, SearchMode::tracking);
+  // Region sized from the target: ~track_roi_scale × size around it, not the frame.
+  EXPECT_LT(d1.search_region.area(), 4 * 30 * 30 + 100 * 100);
+  EXPECT_TRUE(d1.search_region.contains(cv::Point(200, 150)));
+  // Lost: the frame that loses it was searched in tracking mode; then the region grows
+  // step by step, then the full frame.
+  EXPECT_EQ(det.detect(empty, 0).mode, SearchMode::tracking);
+  int prev_area = d1.search_region.area();
+  bool reached_full = false;
+  int growing = 0;
+  for (int i = 0; i < 10 && !reached_full; ++i) {
+    const auto& d = det.detect(empty, 0);
+    EXPECT_FALSE(d.found);
+    if (d.mode == SearchMode::growing) {
+      ++growing;
+      EXPECT_GE(d.search_region.area(), prev_area);
+      prev_area = d.search_region.area();
+    } else {
+      EXPECT_EQ(d.mode, SearchMode::full);
+      reached_full = true;
+    }
+  }
+  EXPECT_TRUE(reached_full);
+  EXPECT_GE(growing, 2);
+  const auto& d2 = det.detect(img, 0);
+  EXPECT_TRUE(d2.found);
+  EXPECT_EQ(d2.mode, SearchMode::full);
+}
+
+TEST(Detector, TracksAMovingTarget) {
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1);
+  Detector det(spec, DetectorParams{}, w, h);
+  for (int i = 0; i < 20; ++i) {
+    SynthTarget t;
+    t.size_px = 40 + i;
+    t.center_px = {150 + 12.0 * i, 120 + 7.0 * i};
+    t.angle_rad = 0.05 * i;
+    SynthScene sc;
+    sc.seed = 7 + static_cast<std::uint64_t>(i);
+    render_synth(img, spec, t, sc);
+    const auto& d = det.detect(img, 0);
+    ASSERT_TRUE(d.found) << "frame " << i;
+    EXPECT_LT((d.center_px - t.center_px).norm(), 0.5);
+    if (i > 0) {
+      EXPECT_EQ(d.mode, SearchMode::tracking) << "frame " << i;
+    }
+  }
+}
+
+// eq. 6 with hysteresis on a descent and a climb; a spec whose small target is large
+// enough to be resolved in a 640×480 frame while the big one still fits.
+TEST(Detector, BigSmallSwitchingWithHysteresis) {
+  const tvp::target::TargetSpec spec{1.0, 0.15};
+  const int w = 640, h = 480;
+  DetectorParams p;
+  p.fx_px = 500;
+  p.thresh_val_px2_per_m = 31250;  // ratio at 2 m: (500·1/2)² / 2
+  p.switch_hysteresis = 0.3;
+  Detector det(spec, p, w, h);
+  // to small when s³/(fx·B) > 1.3·thresh (h < 1.83 m); to big when < 0.7·thresh (h > 2.25 m)
+  cv::Mat img(h, w, CV_8UC1);
+  std::vector<double> heights;
+  for (double hh = 5.0; hh >= 1.25; hh -= 0.07) heights.push_back(hh);
+  for (double hh = 1.25; hh <= 5.0; hh += 0.07) heights.push_back(hh);
+  int switches = 0;
+  TargetKind prev = TargetKind::none;
+  bool descending = true;
+  for (std::size_t i = 0; i < heights.size(); ++i) {
+    const double hh = heights[i];
+    if (i > 0 && hh > heights[i - 1]) descending = false;
+    SynthTarget t;
+    t.size_px = p.fx_px * spec.big_size_m / hh;
+    t.center_px = {320.3, 240.6};
+    t.angle_rad = 1.0;
+    SynthScene sc;
+    sc.seed = 50 + i;
+    render_synth(img, spec, t, sc);
+    const auto& d = det.detect(img, hh);
+    ASSERT_TRUE(d.found) << "h " << hh;
+    if (hh > 2.3) {
+      EXPECT_EQ(d.target, TargetKind::big) << "h " << hh;
+    }
+    if (hh < 1.8) {
+      EXPECT_EQ(d.target, TargetKind::small) << "h " << hh;
+    }
+    // Inside the band the previous choice holds.
+    if (hh > 1.85 && hh < 2.2) {
+      EXPECT_EQ(d.target, descending ? TargetKind::big : TargetKind::small) << "h " << hh;
+    }
+    const double expect_size = d.target == TargetKind::big ? t.size_px : t.size_px * spec.small_size_m;
+    EXPECT_NEAR(d.size_px, expect_size, 0.05 * expect_size) << "h " << hh;
+    EXPECT_LT((d.center_px - t.center_px).norm(), 0.5) << "h " << hh;
+    if (prev != TargetKind::none && d.target != prev) ++switches;
+    prev = d.target;
+  }
+  EXPECT_EQ(switches, 2);
+}
+
+TEST(Detector, FallsBackToSmallWhenBigIsCutByTheBorder) {
+  const tvp::target::TargetSpec spec{1.0, 0.15};
+  const int w = 640, h = 480;
+  DetectorParams p;
+  p.fx_px = 500;
+  Detector det(spec, p, w, h);
   cv::Mat img(h, w, CV_8UC1);
   SynthTarget t;
-  t.size_px = 40;
-  t.center_px = {700, 400};
+  t.size_px = 400;  // 1.25 m: eq. 6 alone would still choose... the big, but it is cut
+  t.center_px = {90, 300};
+  t.angle_rad = -0.4;
   SynthScene sc;
-  sc.distractors = true;
   render_synth(img, spec, t, sc);
-  Detector det(spec, DetectorParams{}, w, h);
-  for (int i = 0; i < 5; ++i) {
-    det.reset();
-    const auto& d = det.detect(img, 0);
-    std::fprintf(stderr, "full: found %d total %.3f ms bin %.3f seg %.3f match %.3f cands %d comps %d\n", d.found, d.timings.total_ms,
-                 d.timings.binarise_ms, d.timings.segment_ms, d.timings.match_ms, d.timings.candidates, d.timings.components);
+  p.thresh_val_px2_per_m = 1e9;  // eq. 6 would always choose the big target
+  Detector det2(spec, p, w, h);
+  for (Detector* dp : {&det, &det2}) {
+    const auto& d = dp->detect(img, 500 * 1.0 / 400);
+    ASSERT_TRUE(d.found);
+    EXPECT_EQ(d.target, TargetKind::small);
+    EXPECT_TRUE(d.big_cut_by_border);
+    EXPECT_LT((d.center_px - t.center_px).norm(), 0.5);
+    EXPECT_NEAR(d.size_px, 60, 3);
   }
-  for (int i = 0; i < 5; ++i) {
-    const auto& d = det.detect(img, 0);
-    std::fprintf(stderr, "track: mode %d found %d total %.3f ms region %dx%d dec %d\n", static_cast<int>(d.mode), d.found, d.timings.total_ms,
-                 d.search_region.width, d.search_region.height, d.timings.decimation);
+}
+
+TEST(Detector, RejectsInconsistentSizeForTheHeight) {
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1);
+  SynthTarget t;
+  t.size_px = 60;
+  SynthScene sc;
+  t.center_px = {300, 200};
+  render_synth(img, spec, t, sc);
+  DetectorParams p;
+  Detector det(spec, p, w, h);
+  // 60 px is the big target at 68.5 m or the small one at 3.7 m; at 400 m it is neither.
+  EXPECT_TRUE(det.detect(img, 68.5).found);
+  det.reset();
+  EXPECT_EQ(det.detect(img, 3.7).target, TargetKind::small);
+  det.reset();
+  EXPECT_FALSE(det.detect(img, 400.0).found);
+}
+
+TEST(Detector, ValidatesParametersAndFrames) {
+  const tvp::target::TargetSpec spec;
+  DetectorParams p;
+  p.decimate = 3;
+  try {
+    Detector det(spec, p, 640, 480);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("decimate"), std::string::npos);
   }
+  p = DetectorParams{};
+  p.min_score = 1.5;
+  EXPECT_THROW(Detector(spec, p, 640, 480), std::invalid_argument);
+  Detector det(spec, DetectorParams{}, 640, 480);
+  cv::Mat wrong(480, 600, CV_8UC1, cv::Scalar(0));
+  EXPECT_THROW(det.detect(wrong, 0), std::invalid_argument);
+  cv::Mat colour(480, 640, CV_8UC3, cv::Scalar(0));
+  EXPECT_THROW(det.detect(colour, 0), std::invalid_argument);
+  // A flat frame: nothing, and per-stage timings are filled in.
+  cv::Mat flat(480, 640, CV_8UC1, cv::Scalar(90));
+  const auto& d = det.detect(flat, 0);
+  EXPECT_FALSE(d.found);
+  EXPECT_EQ(d.target, TargetKind::none);
+  EXPECT_GT(d.timings.total_ms, 0.0);
+  EXPECT_EQ(d.timings.decimation, 2);
+}
+
+TEST(Detector, TemplateBankCoversTheCircle) {
+  const tvp::target::TargetSpec spec;
+  DetectorParams p;
+  p.angle_step_deg = 2.0;
+  Detector det(spec, p, 64, 64);
+  EXPECT_EQ(det.template_count(), 180);
+  const cv::Mat t0 = det.template_image(0), t90 = det.template_image(45);
+  ASSERT_EQ(t0.rows, p.template_px);
+  // Rotating template 0 by 90° clockwise gives template 90° (angles grow clockwise).
+  cv::Mat r;
+  cv::rotate(t0, r, cv::ROTATE_90_CLOCKWISE);
+  EXPECT_LT(cv::norm(r, t90, cv::NORM_L1) / (t0.rows * t0.cols), 3.0);
 }
 }  // namespace

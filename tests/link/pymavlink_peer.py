@@ -152,8 +152,8 @@ def run(peer, ours, theirs):
     for m in sum(received.values(), []):
         check(m.get_srcSystem() == 1 and m.get_srcComponent() == mav.MAV_COMP_ID_ONBOARD_COMPUTER,
               f"{m.get_type()} from {m.get_srcSystem()}/{m.get_srcComponent()}")
-        check(m.get_header().mlen is not None, "header")
-    check(all(fc.mav.total_receive_errors == 0 for _ in [0]), f"pymavlink receive errors {fc.mav.total_receive_errors}")
+    check(fc.mav.total_receive_errors == 0, f"pymavlink receive errors {fc.mav.total_receive_errors}")
+    check(all(m.get_msgbuf()[0] == 0xFD for m in sum(received.values(), [])), "all frames are MAVLink 2")
 
     hb = received["HEARTBEAT"][0]
     check(hb.type == mav.MAV_TYPE_ONBOARD_CONTROLLER and hb.autopilot == mav.MAV_AUTOPILOT_INVALID

@@ -100,6 +100,24 @@ TEST(MavlinkReader, TimesyncReplyDrivesTheOffset) {
   EXPECT_EQ(*reader.time_sync().offset_ns(), fc_offset);
 }
 
+TEST(MavlinkReader, ReportsAnFcRebootOnce) {
+  FcEmulator fc;
+  MavlinkReader reader(MavlinkConfig{});
+  struct Reboots : MavlinkSink {
+    int n = 0;
+    void on_fc_reboot() override { ++n; }
+  } sink;
+  std::array<std::uint8_t, kMavlinkMaxFrameBytes> buf{};
+  std::int64_t rx = 100'000'000'000;
+  for (std::uint32_t ms = 600'000; ms < 601'000; ms += 100, rx += 100'000'000)
+    reader.feed(std::span(buf.data(), fc.attitude(ms, 0, 0, 0, buf)), rx, sink);
+  EXPECT_EQ(sink.n, 0);
+  for (std::uint32_t ms = 50; ms < 1000; ms += 100, rx += 100'000'000)  // booted again
+    reader.feed(std::span(buf.data(), fc.attitude(ms, 0, 0, 0, buf)), rx, sink);
+  EXPECT_EQ(sink.n, 1);
+  EXPECT_EQ(reader.time_sync().resets(), 1);
+}
+
 TEST(MavlinkReader, IgnoresOtherSystems) {
   FcEmulator gcs(255, 190);
   Bytes s;

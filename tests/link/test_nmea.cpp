@@ -123,6 +123,15 @@ TEST(NmeaEncoder, RmcCarriesDateStatusAndCourseFromMotion) {
   EXPECT_EQ(rmc[12], "A");
   const auto& vtg = c.fields[2];
   EXPECT_NEAR(std::stod(vtg[1]), 45.0, 0.01);
+  const auto& gsa = c.fields[3];  // mode, fix, 12 PRN slots, PDOP, HDOP, VDOP
+  ASSERT_EQ(gsa.size(), 18U);
+  EXPECT_EQ(gsa[2], "3");
+  EXPECT_NEAR(std::stod(gsa[16]), std::sqrt(2.0) * 0.5, 0.006);
+  EXPECT_NEAR(std::stod(gsa[17]), 1.5, 0.006);
+  const auto& gst = c.fields[4];
+  ASSERT_EQ(gst.size(), 9U);
+  EXPECT_EQ(gst[6], "0.500");  // σ latitude, m
+  EXPECT_EQ(gst[8], "1.500");  // σ altitude, m
   const auto& hdt = c.fields[5];
   EXPECT_NEAR(std::stod(hdt[1]), 0.5 * 180.0 / M_PI, 0.006);
 }

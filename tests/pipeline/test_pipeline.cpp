@@ -3,7 +3,10 @@
 // step limit of the smoother.
 #include "tvp/pipeline/pipeline.hpp"
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -11,6 +14,18 @@
 #include "tvp/sim/flight.hpp"
 #include "tvp/sim/renderer.hpp"
 #include "tvp/sim/scene.hpp"
+
+// Counts heap allocations so that the steady-state per-frame path can be shown to make none.
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tvp::pipeline {
 namespace {
@@ -81,6 +96,30 @@ TEST(Pipeline, HoverWithExactTelemetryIsAccurate) {
   }
   EXPECT_GE(valid, static_cast<int>(fl.frames_ns.size()) - 1);
   EXPECT_LT(std::sqrt(sum2 / std::max(valid, 1)), 0.15);
+}
+
+TEST(Pipeline, SteadyStateFramesDoNotAllocate) {
+  const config::Config cfg = small_config();
+  const geometry::CameraModel camera = config::to_camera(cfg);
+  const Flight fl = hover(cfg, 40.0, 0.5, true);
+  sim::Renderer renderer(camera, config::to_mount(cfg),
+                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+                         sim::RenderOptions{});
+  std::vector<cv::Mat> frames(fl.frames_ns.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    sim::FrameParams fp;
+    fp.pose = fl.poses[i];
+    renderer.render(fp, frames[i]);
+  }
+  Pipeline pipe(cfg);
+  for (const auto& a : fl.telemetry.attitude) pipe.push(a);
+  for (const auto& h : fl.telemetry.height) pipe.push(h);
+  (void)pipe.process(frames[0], fl.frames_ns[0]);  // first frame: full search, lock
+  const long before = g_allocations.load();
+  int valid = 0;
+  for (std::size_t i = 1; i < frames.size(); ++i) valid += pipe.process(frames[i], fl.frames_ns[i]).fix.valid ? 1 : 0;
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GT(valid, static_cast<int>(frames.size()) - 3);
 }
 
 TEST(Pipeline, NoTelemetryGivesTelemetryMissing) {

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tvp/recording/files.hpp"
+#include "tvp/recording/frames.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -179,13 +180,40 @@ TEST(ReplayE2E, TargetLeavesTheImage) {
 }
 
 TEST(ReplayE2E, SixtySecondsWithoutTargetGiveNoValidFix) {
-  // Textured ground with lines, target-sized rectangles, a helipad and shadows, 30 m up.
+  // Textured ground with lines, target-sized rectangles, a helipad and shadows, 30 m up;
+  // 15 frames/s (900 full-frame searches) keeps the render under a minute.
   const fs::path rec = render("no_target", "--scenario no-target --height-m 30 --width 320 --height 180 "
-                                           "--duration-s 60 --seed 17");
+                                           "--duration-s 60 --fps 15 --seed 17");
   const json s = replay(rec, "no_target.out", "--quiet");
   ASSERT_FALSE(s.is_null());
-  EXPECT_EQ(s["frames"].get<int>(), 1800);
+  EXPECT_EQ(s["frames"].get<int>(), 900);
   EXPECT_EQ(s["valid_fixes"].get<int>(), 0);
+}
+
+TEST(ReplayE2E, PlainVideoWithTelemetryAndAnnotatedVideo) {
+  // Equipment other than tvpd gives a video and a telemetry CSV: replay them with
+  // --telemetry/--frames/--config instead of a recording directory.
+  const fs::path rec = render("plain", "--scenario hover --height-m 25 --width 320 --height 180 --duration-s 1 --seed 19");
+  const fs::path out = kDir / "plain.out";
+  fs::remove_all(out);
+  const std::string video = fs::exists(rec / "video.mkv") ? (rec / "video.mkv").string() : (rec / "frames").string();
+  const fs::path log = kDir / "plain.replay.log";
+  const int rc = run(kReplay + " '" + video + "' --telemetry '" + (rec / "telemetry.csv").string() + "' --frames '" +
+                         (rec / "frames.csv").string() + "' --config '" + (rec / "config.toml").string() + "' --out '" +
+                         out.string() + "' --video-out '" + (out / "annotated.mkv").string() + "' --quiet",
+                     log);
+  ASSERT_EQ(rc, 0) << slurp(log);
+  const json s = json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(s["frames"].get<int>(), 30);
+  EXPECT_GE(s["availability"].get<double>(), 0.95);
+  EXPECT_EQ(tvp::recording::read_fixes_csv((out / "fixes.csv").string()).size(), 30u);
+  auto source = tvp::recording::FrameSource::open((out / "annotated.mkv").string());
+  cv::Mat frame;
+  int n = 0;
+  while (source->read(frame)) ++n;
+  EXPECT_EQ(n, 30);
+  EXPECT_EQ(frame.cols, 320);
+  EXPECT_TRUE(fs::exists(out / "north_east.png"));
 }
 
 // ---- bad input: one clear line naming the file, exit code != 0, nothing written ----

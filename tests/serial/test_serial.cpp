@@ -70,7 +70,8 @@ bool wait_until(Pred pred, std::chrono::milliseconds timeout) {
 TEST(SerialPort, RawEightBitRoundTrip) {
   Pty pty;
   SerialPort port(SerialConfig{pty.slave_path, 115200, false});
-  const std::string payload("$GPGGA\r\n\x00\xff\x11\x13\x03 binary", 23);
+  static constexpr char kRaw[] = "$GPGGA\r\n\x00\xff\x11\x13\x03 binary";
+  const std::string payload(kRaw, sizeof kRaw - 1);  // CR, LF, NUL, XON/XOFF, ^C: all must pass
   ASSERT_EQ(port.write_some(bytes(payload)), static_cast<ssize_t>(payload.size()));
   EXPECT_EQ(pty.read_for(500ms, payload.size()), payload);  // no CR/LF mapping, no XON/XOFF
   ASSERT_EQ(::write(pty.master, payload.data(), payload.size()), static_cast<ssize_t>(payload.size()));
@@ -157,6 +158,11 @@ TEST(SerialWriter, SlowLineDropsTheOldestNeverBlocks) {
   EXPECT_EQ(st.messages_sent + st.messages_dropped, static_cast<std::uint64_t>(kMessages));
   ASSERT_GE(all.size(), 1000U);
   EXPECT_EQ(all.size() % 1000, 0U);  // whole messages only
+  for (std::size_t m = 0; m + 1000 <= all.size(); m += 1000) {  // partial writes resumed in place
+    const std::string_view msg(all.data() + m, 1000);
+    ASSERT_EQ(msg.find_first_not_of(msg[0]), 999U) << "message " << m / 1000 << " interleaved";
+    ASSERT_EQ(msg[999], '\n');
+  }
   EXPECT_EQ(all.back(), '\n');
   EXPECT_EQ(all[all.size() - 2], static_cast<char>('a' + (kMessages - 1) % 26));  // the newest
 }

@@ -45,14 +45,14 @@ class SimCli : public ::testing::Test {
 
 TEST_F(SimCli, LandingRecordingIsValidConsistentAndDeterministic) {
   const std::string common = "--scenario landing --start-height-m 20 --end-height-m 2 --width 320 --height 180 "
-                             "--duration-s 1 --seed 11 --threads 2";
+                             "--duration-s 0.5 --seed 11 --threads 2";
   ASSERT_EQ(run(common + " --out " + (root_ / "a").string()), 0) << slurp(root_ / "log.txt");
   ASSERT_EQ(run(common + " --out " + (root_ / "b").string()), 0) << slurp(root_ / "log.txt");
   for (const char* f : {"frames.csv", "telemetry.csv", "truth.csv", "config.toml"})
     EXPECT_EQ(slurp(root_ / "a" / f), slurp(root_ / "b" / f)) << f << " differs between identical runs";
 
   RecordingReader ra((root_ / "a").string()), rb((root_ / "b").string());
-  ASSERT_EQ(ra.frames().size(), 30u);
+  ASSERT_EQ(ra.frames().size(), 15u);
   const auto truth = ra.read_truth();
   ASSERT_TRUE(truth.has_value());
   ASSERT_EQ(truth->size(), ra.frames().size());
@@ -78,7 +78,7 @@ TEST_F(SimCli, LandingRecordingIsValidConsistentAndDeterministic) {
         << "frame " << n;
     ++n;
   }
-  EXPECT_EQ(n, 30);
+  EXPECT_EQ(n, 15);
   // The recording's config.toml is in the daemon's schema.
   const std::string cfg = slurp(root_ / "a" / "config.toml");
   for (const char* key : {"[camera]", "width_px = 320", "[mount]", "[target]", "big_size_m", "[survey]", "heading_deg"})

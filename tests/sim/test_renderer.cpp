@@ -260,5 +260,52 @@ TEST(Renderer, AdaptiveSupersamplingStaysNearEdges) {
   EXPECT_LT(out.at<std::uint8_t>(static_cast<int>(std::lround(c->y())), static_cast<int>(std::lround(c->x()))), 80);
 }
 
+TEST(Renderer, ThreadsGiveTheSameImage) {
+  const auto cam = distorted_camera(320, 240);
+  Scene s = make_default_scene(target::TargetSpec{}, 1.0, SceneOptions{5, true, true, true});
+  RenderOptions one, two;
+  two.threads = 2;
+  Renderer r1(cam, tilted_mount(), s, one), r2(cam, tilted_mount(), s, two);
+  Pose p;
+  p.uav_from_target_ned_m = {0.5, 1.0, -15.0};
+  p.attitude = {3.0 * kDeg, -2.0 * kDeg, 50.0 * kDeg};
+  cv::Mat a, b;
+  r1.render({p, 1.1, Eigen::Vector2d(1.5, 0.5), 7}, a);
+  r2.render({p, 1.1, Eigen::Vector2d(1.5, 0.5), 7}, b);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  EXPECT_EQ(r1.stats().samples, r2.stats().samples);
+}
+
+TEST(Scene, TextureHasItsContrastAndIsBandLimited) {
+  GroundTexture g;
+  g.contrast = 0.1;
+  g.mean_albedo = 0.5;
+  const TextureField f(g);
+  const auto stats = [&](double footprint_m, double spacing_m) {
+    double s = 0, s2 = 0;
+    int n = 0;
+    for (int i = 0; i < 200; ++i)
+      for (int j = 0; j < 200; ++j) {
+        const double v = f.albedo({i * spacing_m, j * spacing_m * 1.37}, footprint_m);
+        s += v, s2 += v * v, ++n;
+      }
+    const double m = s / n;
+    return std::make_pair(m, std::sqrt(s2 / n - m * m));
+  };
+  // Over a 2 km area every octave is sampled fairly; the contrast is the full-band σ.
+  const auto [m_all, sd_all] = stats(0.0, 10.3);
+  EXPECT_NEAR(m_all, 0.5, 0.03);
+  EXPECT_NEAR(sd_all, 0.1, 0.025);
+  // With a 5 m pixel footprint only octaves >= 7.5 m remain: less variance, same mean.
+  const auto [m_coarse, sd_coarse] = stats(5.0, 10.3);
+  EXPECT_NEAR(m_coarse, 0.5, 0.03);
+  EXPECT_LT(sd_coarse, sd_all);
+  // The split used by the renderer adds up to the whole.
+  const Eigen::Vector2d p(12.3, -45.6);
+  const int k = f.octaves_longer_than(2.0);
+  EXPECT_GT(k, 0);
+  EXPECT_NEAR(f.coarse(p, k) + f.band(p, 0.01, k), f.band(p, 0.01, 0), 1e-12);
+}
+
 }  // namespace
 }  // namespace tvp::sim

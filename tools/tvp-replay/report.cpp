@@ -244,8 +244,9 @@ std::string summary_table(const json& s) {
        << v["valid_fixes_target_invisible_beyond_hold"] << "\n";
     for (const json& e : v["invisible_episodes"]) {
       os << "              out of view at " << fmt("%.2f s", d(e["start_s"])) << ": last valid "
-         << fmt("%.3f s", d(e["valid_after_loss_max_s"])) << " after, re-acquired after " << e["reacquired_after_frames"]
-         << " frames\n";
+         << fmt("%.3f s", d(e["valid_after_loss_max_s"])) << " after; back in view "
+         << (e.contains("cut_by_border_frames") ? e["cut_by_border_frames"] : json(0))
+         << " frames cut by the border, then re-acquired after " << e["reacquired_after_frames"] << " frames\n";
     }
   }
   return os.str();

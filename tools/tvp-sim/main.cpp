@@ -198,7 +198,7 @@ int run(const Args& a) {
   truth.reserve(t_ns.size());
   std::vector<double> render_ms;
   render_ms.reserve(t_ns.size());
-  double sensor_ms = 0.0;
+  double sensor_ms = 0.0, cpu_ms = 0.0;
   long supersampled = 0;
   cv::Mat frame;
   const auto at = [&](std::int64_t t) { return static_cast<double>(t - timing.t0_ns) * 1e-9; };
@@ -216,6 +216,7 @@ int run(const Args& a) {
     truth.push_back(sim::truth_row(t_ns[i], fp.pose, camera, mount, local, renderer.scene().target));
     render_ms.push_back(renderer.stats().render_ms);
     sensor_ms += renderer.stats().sensor_ms;
+    cpu_ms += renderer.stats().render_cpu_ms;
     supersampled += renderer.stats().pixels_supersampled;
     if ((i + 1) % 100 == 0) std::fprintf(stderr, "tvp-sim: %zu/%zu frames\n", i + 1, t_ns.size());
   }
@@ -237,9 +238,10 @@ int run(const Args& a) {
   const std::size_t n = t_ns.size();
   std::printf("tvp-sim: %zu frames %dx%d (%s) -> %s\n", n, camera.width_px(), camera.height_px(),
               format == recording::VideoFormat::ffv1_mkv ? "video.mkv FFV1" : "frames/*.png", a.out.c_str());
-  std::printf("render ms/frame: mean %.1f, median %.1f, p95 %.1f, max %.1f (threads %d); sensor %.1f ms/frame; "
-              "supersampled pixels/frame %.0f\n",
+  std::printf("render ms/frame: mean %.1f, median %.1f, p95 %.1f, max %.1f (wall, threads %d), CPU %.1f; sensor "
+              "%.1f ms/frame; supersampled pixels/frame %.0f\n",
               mean, sorted[n / 2], sorted[std::min(n - 1, n * 95 / 100)], sorted.back(), a.threads,
+              cpu_ms / static_cast<double>(n),
               sensor_ms / static_cast<double>(n), static_cast<double>(supersampled) / static_cast<double>(n));
   return 0;
 }

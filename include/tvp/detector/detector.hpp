@@ -91,7 +91,7 @@ struct DetectorParams {
   double template_blur_px = 0.7;
   /// Minimum normalised correlation [−1, 1] for a detection. Lower = more detections of
   /// blurred/tilted targets, but ground markings get closer (see README figures).
-  double min_score = 0.80;
+  double min_score = 0.88;
   /// Minimum white−black difference (DN) measured on the candidate.
   int min_target_contrast_dn = 24;
   /// Candidates whose decimated estimate is below this side (px) are re-segmented at full
@@ -103,7 +103,7 @@ struct DetectorParams {
   /// H's image of the arrow axis at the centre. Needed under tilt, where the dark mass
   /// centroid drifts from the projected centre (grows with size × tilt) and a rigid
   /// template cannot follow the shear. 0 disables.
-  double homography_min_px = 16.0;
+  double homography_min_px = 10.0;
   /// Edge samples per arrow edge for the perspective refinement.
   int edge_samples = 10;
   /// Centre/size refinement passes (darkness-weighted centroid over the target disc).
@@ -202,6 +202,7 @@ class Detector {
     std::int64_t area = 0;
     std::int64_t depth = 0;  // Σ (threshold − value), DN
     int thr = 0;             // binarisation threshold at its first run, DN
+    std::int64_t sx = 0, sy = 0;  // Σ column, Σ row of its pixels (decimated)
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // inclusive bbox, decimated
   };
 
@@ -210,7 +211,8 @@ class Detector {
   bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
   bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
   bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;
-  void correlate(Candidate& cand) noexcept;
+  void correlate(Candidate& cand, bool local_levels) noexcept;
+  double threshold_at(double x, double y) const noexcept;
   double sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept;
 
   const cv::Mat* frame_ = nullptr;  // frame of the current detect() call
@@ -221,6 +223,8 @@ class Detector {
   // Buffers (sized in the constructor).
   std::vector<std::uint8_t> dec_;   // decimated region, row-major, stride dec_stride_
   int dec_w_ = 0, dec_h_ = 0;
+  cv::Rect region_;          // search region of the current frame
+  int cur_dec_ = 1, tiles_w_ = 0, tiles_h_ = 0;
   std::vector<std::uint8_t> tmin_, tmax_, tthr_, tdone_, trmin_, trmax_;  // tile maps
   std::vector<std::uint8_t> vmin_, vmax_, thr_dark_row_;  // per-row scratch
   std::vector<std::uint8_t> thr_row_, mask_row_;

@@ -81,6 +81,8 @@ enum class FcStream : std::uint8_t {
 };
 std::uint32_t message_id(FcStream stream) noexcept;
 
+/// Not thread-safe (it owns the outgoing sequence number): use it from one thread, or one
+/// encoder per thread (the FC then sees two sequence streams, which is harmless).
 class MavlinkEncoder {
  public:
   explicit MavlinkEncoder(const MavlinkConfig& config);
@@ -188,6 +190,9 @@ class MavlinkSink {
   virtual void on_command_ack(const FcCommandAck&) {}
   /// The FC asked for a TIMESYNC answer: send MavlinkEncoder::timesync_reply(fc_ts1, now).
   virtual void on_timesync_request(std::int64_t /*fc_ts1*/) {}
+  /// The FC's clock restarted (reboot detected by TimeSync): send SET_GPS_GLOBAL_ORIGIN and
+  /// the stream requests again (StreamRequester::restart()).
+  virtual void on_fc_reboot() {}
   /// Called after every accepted frame (any message id), for tests and link monitoring.
   virtual void on_frame(std::uint32_t /*msgid*/, std::uint8_t /*sysid*/, std::uint8_t /*compid*/) {}
 };
@@ -201,6 +206,8 @@ struct MavlinkReaderStats {
   std::uint64_t timesync_rejected = 0;
 };
 
+/// Not thread-safe; feed it from the thread that reads the port. Signed MAVLink 2 frames are
+/// accepted without checking the signature (no key is configured on this link).
 class MavlinkReader {
  public:
   explicit MavlinkReader(const MavlinkConfig& config);
@@ -220,6 +227,7 @@ class MavlinkReader {
   struct State;
   void process_byte(std::uint8_t c, std::int64_t rx_ns, MavlinkSink& sink);
   void dispatch(std::int64_t rx_ns, MavlinkSink& sink);
+  void dispatch_message(std::int64_t rx_ns, MavlinkSink& sink);
   [[nodiscard]] std::int64_t map_fc_ns(std::int64_t fc_ns, std::int64_t rx_ns);
 
   MavlinkConfig config_;

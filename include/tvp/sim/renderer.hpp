@@ -62,7 +62,8 @@ struct FrameParams {
 };
 
 struct RenderStats {
-  double render_ms = 0.0;  ///< ray casting and shading
+  double render_ms = 0.0;      ///< ray casting and shading, wall clock
+  double render_cpu_ms = 0.0;  ///< the same, CPU time summed over the render threads
   double sensor_ms = 0.0;  ///< blur, noise, quantisation
   long pixels_supersampled = 0;
   long samples = 0;
@@ -141,6 +142,7 @@ class Renderer {
   std::vector<double> row_y_min_, row_y_max_, col_x_min_, col_x_max_;
   double max_pixel_size_ = 0.0;
   double target_min_feature_m_ = 0.0;
+  double target_cos_ = 1.0, target_sin_ = 0.0;
   std::vector<Object> objects_;
   std::vector<ActiveObject> active_;
   struct RowScratch {

@@ -123,7 +123,9 @@ class TextureField {
   /// Zero-mean sum of octaves [k_begin, n), band-limited for footprint_m.
   double band(const Eigen::Vector2d& ne_m, double footprint_m, int k_begin) const noexcept;
   /// Zero-mean sum of octaves [0, k_end), no band limit (the caller knows they are resolved).
-  double coarse(const Eigen::Vector2d& ne_m, int k_end) const noexcept;
+  double coarse(const Eigen::Vector2d& ne_m, int k_end) const noexcept { return range(ne_m, 0, k_end); }
+  /// Zero-mean sum of octaves [k_begin, k_end), no band limit.
+  double range(const Eigen::Vector2d& ne_m, int k_begin, int k_end) const noexcept;
   /// Number of leading octaves with wavelength >= min_wavelength_m.
   int octaves_longer_than(double min_wavelength_m) const noexcept;
 
