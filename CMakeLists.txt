@@ -9,15 +9,15 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+option(TVP_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)" OFF)
+option(TVP_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
+option(TVP_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(CTest)
 include(TvpWarnings)
 include(TvpDependencies)
-
-option(TVP_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)" OFF)
-option(TVP_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
-option(TVP_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 # Pipeline stages, in data-flow order. Each folder is one library target
 # (tvp::<stage>) with its public headers under include/tvp/<stage>/.
