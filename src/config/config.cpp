@@ -338,11 +338,14 @@ void read_detector(const Context& ctx, const toml::table& root, const geometry::
   d.tile_px = s.integer("tile_px", d.tile_px, 2, 256);
   d.reach_tiles = s.int_array("reach_tiles", d.reach_tiles, 1, 256);
   d.min_contrast_dn = s.integer("min_contrast_dn", d.min_contrast_dn, 1, 255);
+  d.threshold_fraction = s.number("threshold_fraction", d.threshold_fraction, Range{0.0, 1.0, true, true});
+  d.dark_margin_dn = s.integer("dark_margin_dn", d.dark_margin_dn, 0, 255);
   d.min_size_px = s.number("min_size_px", d.min_size_px, above(0.0));
   d.max_size_px = s.number("max_size_px", d.max_size_px, at_least(0.0));
   d.max_aspect = s.number("max_aspect", d.max_aspect, at_least(1.0));
   d.min_fill = s.number("min_fill", d.min_fill, between(0.0, 1.0));
   d.max_fill = s.number("max_fill", d.max_fill, between(0.0, 1.0));
+  d.min_depth_dn = s.number("min_depth_dn", d.min_depth_dn, between(0.0, 255.0));
   d.max_candidates = s.integer("max_candidates", d.max_candidates, 1, 100000);
   d.template_px = s.integer("template_px", d.template_px, 8, 256);
   d.angle_step_deg = s.number("angle_step_deg", d.angle_step_deg, Range{0.0, 90.0, true, false});
@@ -350,6 +353,9 @@ void read_detector(const Context& ctx, const toml::table& root, const geometry::
   d.template_blur_px = s.number("template_blur_px", d.template_blur_px, at_least(0.0));
   d.min_score = s.number("min_score", d.min_score, between(-1.0, 1.0));
   d.min_target_contrast_dn = s.integer("min_target_contrast_dn", d.min_target_contrast_dn, 0, 255);
+  d.full_res_seed_below_px = s.number("full_res_seed_below_px", d.full_res_seed_below_px, at_least(0.0));
+  d.homography_min_px = s.number("homography_min_px", d.homography_min_px, at_least(0.0));
+  d.edge_samples = s.integer("edge_samples", d.edge_samples, 1, 1000);
   d.refine_iterations = s.integer("refine_iterations", d.refine_iterations, 0, 100);
   d.track_roi_scale = s.number("track_roi_scale", d.track_roi_scale, above(0.0));
   d.track_motion_gain = s.number("track_motion_gain", d.track_motion_gain, at_least(0.0));

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -190,6 +189,8 @@ void Detector::reset() {
   last_c_.setZero();
   vel_.setZero();
   last_size_ = 0;
+  last_angle_ = 0;
+  last_ratio_ = 0;
   last_white_ = last_black_ = 0;
   grow_side_ = 0;
   frames_since_found_ = 0;
@@ -277,7 +278,7 @@ void Detector::binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int 
 
   const std::size_t nt = static_cast<std::size_t>(tw * th);
   const auto nt_d = static_cast<std::ptrdiff_t>(nt);
-  const bool use_learned = p_.threshold_mode == ThresholdMode::learned && locked_ &&
+  const bool use_learned = p_.threshold_mode == ThresholdMode::learned && locked_ && last_found_ &&
                            last_white_ - last_black_ >= p_.min_contrast_dn;
   if (p_.threshold_mode == ThresholdMode::otsu) {
     std::array<int, 256> hist{};
@@ -455,40 +456,44 @@ double Detector::sample_bilinear(const cv::Mat& grey, double x, double y) const 
 // the window border has merged with the ground and is rejected.
 bool Detector::seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s) {
   const int half = std::min(kSeedWindow / 2 - 1, static_cast<int>(std::ceil(0.8 * s)) + 2);
-  const int x0 = static_cast<int>(std::lround(c.x())) - half, y0 = static_cast<int>(std::lround(c.y())) - half;
-  const int side = 2 * half + 1;
-  if (x0 < 0 || y0 < 0 || x0 + side > width_ || y0 + side > height_) return false;
+  const int cx = static_cast<int>(std::lround(c.x())), cy = static_cast<int>(std::lround(c.y()));
+  // The window is clipped by the image; a fill that reaches its edge is rejected either
+  // way (merged with the ground, or cut by the image border).
+  const int x0 = std::max(0, cx - half), y0 = std::max(0, cy - half);
+  const int x1 = std::min(width_ - 1, cx + half), y1 = std::min(height_ - 1, cy + half);
+  const int ww = x1 - x0 + 1, wh = y1 - y0 + 1;
+  if (ww < 3 || wh < 3) return false;
   // Seed: darkest pixel within ±0.2 s of the estimate.
   const int r_seed = std::max(1, static_cast<int>(0.2 * s));
-  int best = 256, sx = half, sy = half;
-  for (int dy = -r_seed; dy <= r_seed; ++dy) {
-    const std::uint8_t* row = grey.ptr<std::uint8_t>(y0 + half + dy) + x0;
-    for (int dx = -r_seed; dx <= r_seed; ++dx) {
-      if (row[half + dx] < best) {
-        best = row[half + dx];
-        sx = half + dx;
-        sy = half + dy;
+  int best = 256, sx = -1, sy = -1;
+  for (int y = std::max(y0 + 1, cy - r_seed); y <= std::min(y1 - 1, cy + r_seed); ++y) {
+    const std::uint8_t* row = grey.ptr<std::uint8_t>(y);
+    for (int x = std::max(x0 + 1, cx - r_seed); x <= std::min(x1 - 1, cx + r_seed); ++x) {
+      if (row[x] < best) {
+        best = row[x];
+        sx = x - x0;
+        sy = y - y0;
       }
     }
   }
-  if (best >= thr) return false;
-  for (int y = 0; y < side; ++y) {
+  if (sx < 0 || best >= thr) return false;
+  for (int y = 0; y < wh; ++y) {
     const std::uint8_t* row = grey.ptr<std::uint8_t>(y0 + y) + x0;
-    std::uint8_t* m = &seed_mask_[static_cast<std::size_t>(y * side)];
-    for (int x = 0; x < side; ++x) m[x] = row[x] < thr ? 1 : 0;
+    std::uint8_t* m = &seed_mask_[static_cast<std::size_t>(y * ww)];
+    for (int x = 0; x < ww; ++x) m[x] = row[x] < thr ? 1 : 0;
   }
   int top = 0;
-  seed_stack_[static_cast<std::size_t>(top++)] = sy * side + sx;
-  seed_mask_[static_cast<std::size_t>(sy * side + sx)] = 2;
+  seed_stack_[static_cast<std::size_t>(top++)] = sy * ww + sx;
+  seed_mask_[static_cast<std::size_t>(sy * ww + sx)] = 2;
   std::int64_t n = 0, mx = 0, my = 0;
   while (top > 0) {
     const int idx = seed_stack_[static_cast<std::size_t>(--top)];
-    const int x = idx % side, y = idx / side;
-    if (x == 0 || y == 0 || x == side - 1 || y == side - 1) return false;
+    const int x = idx % ww, y = idx / ww;
+    if (x == 0 || y == 0 || x == ww - 1 || y == wh - 1) return false;
     ++n;
     mx += x;
     my += y;
-    for (const int nb : {idx - 1, idx + 1, idx - side, idx + side}) {
+    for (const int nb : {idx - 1, idx + 1, idx - ww, idx + ww}) {
       if (seed_mask_[static_cast<std::size_t>(nb)] == 1) {
         seed_mask_[static_cast<std::size_t>(nb)] = 2;
         seed_stack_[static_cast<std::size_t>(top++)] = nb;
@@ -507,6 +512,7 @@ bool Detector::seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, d
 bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out) {
   const double f = target::kDarkAreaFraction;
   double white = 0, black = 0;
+  out.white = out.black = 0;
   for (int it = 0; it < p_.refine_iterations; ++it) {
     const double rd = kDiscRadius * s;
     if (c.x() - rd < 0 || c.y() - rd < 0 || c.x() + rd > width_ - 1 || c.y() + rd > height_ - 1) {
@@ -538,12 +544,7 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
       six += rsix;
       siy += rsi * y;
     }
-    if (n < 16) {
-#ifdef TVP_DETECTOR_DEBUG
-      std::fprintf(stderr, "    n %ld\n", static_cast<long>(n));
-#endif
-      return false;
-    }
+    if (n < 16) return false;
     // Levels: medians of the expected dark and white populations of the disc.
     const double dark_frac = std::clamp(f / (kPi * kDiscRadius * kDiscRadius), 0.05, 0.95);
     const auto rank_value = [&](double rank) {
@@ -556,8 +557,6 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
     };
     black = rank_value(0.5 * dark_frac * static_cast<double>(n));
     white = rank_value(static_cast<double>(n) - 0.5 * (1.0 - dark_frac) * static_cast<double>(n));
-    out.white = white;
-    out.black = black;
     if (white - black < p_.min_target_contrast_dn) return false;
     const double mass = white * static_cast<double>(n) - static_cast<double>(si);
     if (mass <= 0) return false;
@@ -565,10 +564,12 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
     const double my = (white * static_cast<double>(sy) - static_cast<double>(siy)) / mass;
     const double area = mass * st * st / (white - black);
     const double s_new = std::sqrt(area / f);
-#ifdef TVP_DETECTOR_DEBUG
-    std::fprintf(stderr, "    it %d c %.2f %.2f s %.2f -> %.2f %.2f %.2f W %.0f K %.0f n %ld\n", it, c.x(), c.y(), s, mx, my, s_new, white, black, static_cast<long>(n));
-#endif
     if (!std::isfinite(mx) || !std::isfinite(my) || !(s_new > 0)) return false;
+    // An estimate that jumps has mixed ground or a shadow into the mass: give up (the
+    // caller falls back to the binary component with the last good levels).
+    if ((Eigen::Vector2d(mx, my) - c).norm() > 0.2 * s || std::abs(s_new / s - 1.0) > 0.35) return false;
+    out.white = white;
+    out.black = black;
     c = Eigen::Vector2d(mx, my);
     s = s_new;
   }
@@ -716,6 +717,13 @@ bool Detector::refine_homography(const cv::Mat& grey, Candidate& cand) const noe
   return true;
 }
 
+// Whether a square of side s centred at c, rotated by angle, lies inside the image with
+// margin_px to spare.
+bool Detector::extent_inside(const Eigen::Vector2d& c, double s, double angle, double margin_px) const noexcept {
+  const double h = 0.5 * s * (std::abs(std::cos(angle)) + std::abs(std::sin(angle))) + margin_px;
+  return c.x() - h >= 0 && c.y() - h >= 0 && c.x() + h <= width_ - 1 && c.y() + h <= height_ - 1;
+}
+
 // Binarisation threshold of the tile holding full-resolution point (x, y); 0 = none.
 double Detector::threshold_at(double x, double y) const noexcept {
   const int T = p_.tile_px;
@@ -838,9 +846,13 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     const double s_big = last_kind_ == TargetKind::big ? last_size_ : last_size_ * ratio_bs;
     const double s_small = s_big / ratio_bs;
     const Eigen::Vector2d c = last_c_ + vel_;
-    const bool big_fits = c.x() - 0.5 * s_big >= 0 && c.y() - 0.5 * s_big >= 0 &&
-                          c.x() + 0.5 * s_big <= width_ - 1 && c.y() + 0.5 * s_big <= height_ - 1;
+    // Keep the small target resolvable whenever the next frame may switch to it: the big
+    // one near the border, or the eq. 6 ratio above the lower threshold.
+    const bool big_fits = extent_inside(c, s_big, last_angle_, 0.0);
+    const bool big_near_border = !extent_inside(c, 1.1 * s_big, last_angle_, 2.0 * vel_.norm() + 4.0);
+    const bool near_switch = last_ratio_ > p_.thresh_val_px2_per_m * (1 - p_.switch_hysteresis);
     const double s_roi = (use_small_ || !big_fits) ? s_small : s_big;
+    const double s_dec = (use_small_ || big_near_border || near_switch) ? s_small : s_big;
     double side = p_.track_roi_scale * s_roi + 2.0 * p_.track_motion_gain * vel_.norm() + 8.0;
     mode = SearchMode::tracking;
     if (frames_since_found_ > 0) {
@@ -856,7 +868,7 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
       const int sd = static_cast<int>(std::ceil(side));
       region = cv::Rect(x0, y0, sd, sd) & cv::Rect(0, 0, width_, height_);
       dec = 1;
-      while (dec * 2 <= p_.max_track_decimate && s_roi / (dec * 2) >= p_.track_min_dec_px) dec *= 2;
+      while (dec * 2 <= p_.max_track_decimate && s_dec / (dec * 2) >= p_.track_min_dec_px) dec *= 2;
       const double cap = static_cast<double>(dec_.size());
       while (static_cast<double>(region.width / dec + 1) * (region.height / dec + 1) > cap) dec *= 2;
       if (region.width < 4 * dec || region.height < 4 * dec) {
@@ -909,11 +921,6 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     if (s0 < p_.full_res_seed_below_px && !seed_full_res(grey, c.thr, c_seed, s0)) continue;
     Candidate cand;
     const bool ok_refine = refine_candidate(grey, c_seed, s0, cand);
-#ifdef TVP_DETECTOR_DEBUG
-    std::fprintf(stderr, "cand c0 %.1f %.1f s0 %.1f area %ld depth %.1f bw %d bh %d -> refine %d c %.2f %.2f s %.2f W %.0f K %.0f\n",
-                 c0.x(), c0.y(), s0, static_cast<long>(c.area), static_cast<double>(c.depth) / c.area, bw, bh, ok_refine,
-                 cand.center_px.x(), cand.center_px.y(), cand.size_px, cand.white, cand.black);
-#endif
     if (!ok_refine) {
       // The darkness mass assumes one white level over the target; a shadow edge across
       // it breaks that. Fall back to the binary component (decimated, or the full-
@@ -961,9 +968,6 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
       }
       cand = best;
     }
-#ifdef TVP_DETECTOR_DEBUG
-    std::fprintf(stderr, "   score %.3f angle %.2f\n", cand.score, cand.angle_rad * 180 / kPi);
-#endif
     if (cand.score < p_.min_score) continue;
     if (p_.homography_min_px > 0 && cand.size_px >= p_.homography_min_px) refine_homography(grey, cand);
     if (n_verified_ < static_cast<int>(verified_.size())) verified_[static_cast<std::size_t>(n_verified_++)] = cand;
@@ -1033,10 +1037,11 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     det_.switch_ratio = ratio;
     if (!use_small_ && ratio > p_.thresh_val_px2_per_m * (1 + p_.switch_hysteresis)) use_small_ = true;
     if (use_small_ && ratio < p_.thresh_val_px2_per_m * (1 - p_.switch_hysteresis)) use_small_ = false;
-    const double hb = 0.5 * s_big_est + p_.border_margin_px;
-    det_.big_cut_by_border = best_big < 0 && (c_big_est.x() - hb < 0 || c_big_est.y() - hb < 0 ||
-                                              c_big_est.x() + hb > width_ - 1 || c_big_est.y() + hb > height_ - 1);
+    const double ang = best_big >= 0 ? verified_[static_cast<std::size_t>(best_big)].angle_rad
+                                     : verified_[static_cast<std::size_t>(best_small)].angle_rad;
+    det_.big_cut_by_border = !extent_inside(c_big_est, s_big_est, ang, p_.border_margin_px);
   }
+  last_ratio_ = det_.switch_ratio;
   int chosen = -1;
   TargetKind kind = TargetKind::none;
   const bool want_small = use_small_ || det_.big_cut_by_border;
@@ -1072,6 +1077,7 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     if (!last_found_) vel_.setZero();
     last_c_ = cd.center_px;
     last_size_ = cd.size_px;
+    last_angle_ = cd.angle_rad;
     last_kind_ = kind;
     last_white_ = cd.white;
     last_black_ = cd.black;

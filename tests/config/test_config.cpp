@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <numbers>
 
 #include <unistd.h>
@@ -39,15 +40,70 @@ TEST(Config, ShippedFileLoadsAndMatchesTheDefaults) {
   EXPECT_DOUBLE_EQ(c.uncertainty.baro_fraction, d.uncertainty.baro_fraction);
   // The detector section documents the detector's own defaults.
   const detector::DetectorParams dp;
-  EXPECT_EQ(c.detector.decimate, dp.decimate);
-  EXPECT_EQ(c.detector.reach_tiles, dp.reach_tiles);
-  EXPECT_DOUBLE_EQ(c.detector.min_score, dp.min_score);
-  EXPECT_DOUBLE_EQ(c.detector.thresh_val_px2_per_m, dp.thresh_val_px2_per_m);
-  EXPECT_EQ(c.detector.threshold_mode, dp.threshold_mode);
-  EXPECT_EQ(c.detector.template_px, dp.template_px);
-  EXPECT_DOUBLE_EQ(c.detector.grow_factor, dp.grow_factor);
+#define TVP_SAME(field) EXPECT_EQ(c.detector.field, dp.field) << #field
+  TVP_SAME(threshold_mode);
+  TVP_SAME(decimate);
+  TVP_SAME(tile_px);
+  TVP_SAME(reach_tiles);
+  TVP_SAME(min_contrast_dn);
+  TVP_SAME(threshold_fraction);
+  TVP_SAME(dark_margin_dn);
+  TVP_SAME(min_size_px);
+  TVP_SAME(max_size_px);
+  TVP_SAME(max_aspect);
+  TVP_SAME(min_fill);
+  TVP_SAME(max_fill);
+  TVP_SAME(min_depth_dn);
+  TVP_SAME(max_candidates);
+  TVP_SAME(template_px);
+  TVP_SAME(angle_step_deg);
+  TVP_SAME(coarse_step_deg);
+  TVP_SAME(template_blur_px);
+  TVP_SAME(min_score);
+  TVP_SAME(min_target_contrast_dn);
+  TVP_SAME(full_res_seed_below_px);
+  TVP_SAME(homography_min_px);
+  TVP_SAME(edge_samples);
+  TVP_SAME(refine_iterations);
+  TVP_SAME(track_roi_scale);
+  TVP_SAME(track_motion_gain);
+  TVP_SAME(track_min_dec_px);
+  TVP_SAME(max_track_decimate);
+  TVP_SAME(grow_factor);
+  TVP_SAME(thresh_val_px2_per_m);
+  TVP_SAME(switch_hysteresis);
+  TVP_SAME(size_height_tolerance);
+  TVP_SAME(border_margin_px);
+#undef TVP_SAME
   // fx for eq. 6 comes from the camera, not from a key.
   EXPECT_DOUBLE_EQ(c.detector.fx_px, c.camera.intrinsics.fx_px);
+}
+
+// Every key the parser knows appears in the shipped file (it documents them all). The
+// known keys are taken from the parser's own "unknown key" message.
+TEST(Config, ShippedFileDocumentsEveryKey) {
+  const std::string shipped = [] {
+    std::ifstream in(TVP_SOURCE_DIR "/config/tvpd.toml");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }();
+  for (const char* section : {"camera", "mount", "target", "survey", "detector", "telemetry", "height", "smoothing",
+                              "uncertainty"}) {
+    const std::string e = error_of(std::string("[") + section + "]\nzz_not_a_key = 1\n");
+    const auto open = e.find("(known keys: ");
+    ASSERT_NE(open, std::string::npos) << e;
+    std::string list = e.substr(open + 13, e.size() - open - 14);
+    std::istringstream keys(list);
+    const auto sec_pos = shipped.find(std::string("\n[") + section + "]\n");
+    ASSERT_NE(sec_pos, std::string::npos) << section;
+    const auto next = shipped.find("\n[", sec_pos + 2);
+    const std::string body = shipped.substr(sec_pos, next == std::string::npos ? std::string::npos : next - sec_pos);
+    for (std::string k; std::getline(keys, k, ',');) {
+      if (!k.empty() && k.front() == ' ') k.erase(0, 1);
+      EXPECT_NE(body.find("\n" + k + " = "), std::string::npos) << "[" << section << "] " << k << " not in tvpd.toml";
+    }
+  }
 }
 
 TEST(Config, EmptyFileGivesDefaults) {

@@ -22,6 +22,7 @@
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/locate.hpp"
@@ -119,6 +120,7 @@ int main(int argc, char** argv) {
   double min_size = 10, max_size = 600, noise_dn = 3, max_blur = 3, tilt_deg = 20;
   std::uint64_t seed = 1;
   bool check = false, verbose = false;
+  std::string dump_dir;
   app.add_option("--frames", frames, "Part A frames")->capture_default_str();
   app.add_option("--no-target-frames", no_target_frames, "Part B frames")->capture_default_str();
   app.add_option("--landing-frames", landing_frames, "Part C frames")->capture_default_str();
@@ -132,6 +134,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed)->capture_default_str();
   app.add_flag("--check", check, "Exit 1 when a bar is missed");
   app.add_flag("--verbose", verbose, "Print every miss");
+  app.add_option("--dump-dir", dump_dir, "Write missed / falsely detected frames here as PNG");
   CLI11_PARSE(app, argc, argv);
 
   const tvp::target::TargetSpec spec;
@@ -205,9 +208,13 @@ int main(int argc, char** argv) {
                       small ? "small" : "big", t.size_px, d.size_px, pose.attitude.roll_rad / kDeg,
                       pose.attitude.pitch_rad / kDeg, blur, ce, a_err.back(), d.score, d.white_dn, d.black_dn);
         }
-      } else if (verbose) {
-        std::printf("  miss: %s size %.1f blur %.1f found %d kind %d c_err %.2f score %.3f\n", small ? "small" : "big",
+      } else {
+        if (!dump_dir.empty()) cv::imwrite(dump_dir + "/miss_" + std::to_string(i) + ".png", img);
+        if (verbose) std::printf("  miss: %s size %.1f blur %.1f found %d kind %d c_err %.2f score %.3f\n", small ? "small" : "big",
                     t.size_px, blur, d.found, static_cast<int>(d.target), ce, d.score);
+        if (verbose) {
+          std::printf("        truth %.2f %.2f h %.3f\n", t.center_px.x(), t.center_px.y(), -pose.uav_from_target_ned_m.z());
+        }
       }
     }
     const double rate = n_eval ? static_cast<double>(n_found) / n_eval : 0;
@@ -256,6 +263,7 @@ int main(int argc, char** argv) {
       ++n;
       if (d.found) {
         ++false_det;
+        if (!dump_dir.empty()) cv::imwrite(dump_dir + "/false_" + std::to_string(i) + ".png", img);
         if (verbose) {
           std::printf("  false: h %.1f at %.1f,%.1f size %.1f score %.3f W %.0f K %.0f\n", h, d.center_px.x(),
                       d.center_px.y(), d.size_px, d.score, d.white_dn, d.black_dn);
@@ -282,9 +290,9 @@ int main(int argc, char** argv) {
     DetectorParams p;
     p.fx_px = fx;
     Detector det(spec, p, width, height);
-    // Expected choice from eq. 6 on the true height: big above the upper switch height,
-    // small below the lower one, either inside the hysteresis band; small whenever the
-    // big target is not entirely in the image.
+    // Expected choice from eq. 6 on the truth: big while ratio = area/h is below the lower
+    // threshold, small above the upper one, either inside the hysteresis band; small
+    // whenever the big target is not entirely in the image. Nadir switch heights:
     const double A = fx * fx * spec.big_size_m * spec.big_size_m;  // area·h² of the big target
     const double h_to_small = std::cbrt(A / (p.thresh_val_px2_per_m * (1 + p.switch_hysteresis)));
     const double h_to_big = std::cbrt(A / (p.thresh_val_px2_per_m * (1 - p.switch_hysteresis)));
@@ -305,9 +313,13 @@ int main(int argc, char** argv) {
       if (d.found) ++found;
       bool ok = false;
       if (d.found) {
+        // eq. 6 on the true apparent area of the big target (2 % tolerance at the thresholds).
         const bool big_ok = tb.ok && tb.fully_inside;
-        const bool want_small = !big_ok || h < h_to_small;
-        const bool want_big = big_ok && h > h_to_big;
+        const double ratio = tb.ok ? tb.size_px * tb.size_px / h : 1e30;
+        const double up = p.thresh_val_px2_per_m * (1 + p.switch_hysteresis);
+        const double down = p.thresh_val_px2_per_m * (1 - p.switch_hysteresis);
+        const bool want_small = !big_ok || ratio > 1.02 * up;
+        const bool want_big = big_ok && ratio < 0.98 * down;
         ok = (d.target == TargetKind::small && !want_big) || (d.target == TargetKind::big && !want_small);
         const Truth& tt = d.target == TargetKind::small ? ts_ : tb;
         ok = ok && tt.ok && (d.center_px - tt.center_px).norm() < std::max(3.0, 0.1 * tt.size_px);
@@ -318,8 +330,8 @@ int main(int argc, char** argv) {
       }
       correct += ok;
       if (!ok && verbose) {
-        std::printf("  landing miss: frame %d h %.2f found %d kind %d mode %d big_inside %d\n", i, h, d.found,
-                    static_cast<int>(d.target), static_cast<int>(d.mode), tb.fully_inside);
+        std::printf("  landing miss: frame %d h %.2f found %d kind %d mode %d big_inside %d ratio %.0f\n", i, h, d.found,
+                    static_cast<int>(d.target), static_cast<int>(d.mode), tb.fully_inside, d.switch_ratio);
       }
     }
     std::printf("C landing 60 m -> 0.3 m: %d frames, found %d, choice correct %d (bar: all), switches %d, tracking %d frames;"

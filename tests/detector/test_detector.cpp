@@ -95,24 +95,53 @@ TEST(Detector, RobustToShadowAcrossTargetAndGainChange) {
   const tvp::target::TargetSpec spec;
   const int w = 640, h = 480;
   cv::Mat img(h, w, CV_8UC1);
-  for (const auto mode : {tvp::detector::ThresholdMode::adaptive, tvp::detector::ThresholdMode::learned}) {
-    DetectorParams p;
-    p.threshold_mode = mode;
-    Detector det(spec, p, w, h);
-    for (double gain : {1.0, 0.45, 1.1}) {
+  Detector det(spec, DetectorParams{}, w, h);  // adaptive threshold (default)
+  for (double gain : {1.0, 0.45, 1.1, 0.6}) {
+    for (bool shadow : {false, true}) {
       SynthTarget t;
       t.size_px = 90;
       t.center_px = {320, 240};  // the shadow edge runs through the centre
       t.angle_rad = 0.3;
       SynthScene sc;
-      sc.shadow = true;
+      sc.shadow = shadow;
       sc.gain = gain;
       render_synth(img, spec, t, sc);
       const auto& d = det.detect(img, 0);
-      EXPECT_TRUE(d.found) << "gain " << gain << " mode " << static_cast<int>(mode) << " score " << d.score;
-      EXPECT_LT((d.center_px - t.center_px).norm(), 1.0) << "gain " << gain;
+      EXPECT_TRUE(d.found) << "gain " << gain << " shadow " << shadow << " mode " << static_cast<int>(d.mode);
+      EXPECT_LT((d.center_px - t.center_px).norm(), 1.0) << "gain " << gain << " shadow " << shadow;
     }
   }
+}
+
+// The learned threshold tracks with the locked target's levels; a sudden gain step may
+// lose one frame, after which the (adaptive) growing search re-acquires the target.
+TEST(Detector, LearnedThresholdTracksAndRecoversFromGainStep) {
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1);
+  DetectorParams p;
+  p.threshold_mode = tvp::detector::ThresholdMode::learned;
+  Detector det(spec, p, w, h);
+  int found = 0, lost_in_a_row = 0, max_lost = 0;
+  for (int i = 0; i < 12; ++i) {
+    SynthTarget t;
+    t.size_px = 60;
+    t.center_px = {300 + 2.0 * i, 220};
+    SynthScene sc;
+    sc.gain = i < 6 ? 1.0 : 0.4;
+    sc.seed = 3 + static_cast<std::uint64_t>(i);
+    render_synth(img, spec, t, sc);
+    const auto& d = det.detect(img, 0);
+    found += d.found;
+    lost_in_a_row = d.found ? 0 : lost_in_a_row + 1;
+    max_lost = std::max(max_lost, lost_in_a_row);
+    if (i > 0 && i < 6) {
+      EXPECT_TRUE(d.found);
+      EXPECT_EQ(d.mode, SearchMode::tracking);
+    }
+  }
+  EXPECT_GE(found, 11);
+  EXPECT_LE(max_lost, 1);
 }
 
 TEST(Detector, SearchModesTrackThenGrowThenFullFrame) {

@@ -116,6 +116,7 @@ TEST(Pipeline, SteadyStateFramesDoNotAllocate) {
   for (const auto& h : fl.telemetry.height) pipe.push(h);
   (void)pipe.process(frames[0], fl.frames_ns[0]);  // first frame: full search, lock
   const long before = g_allocations.load();
+  ASSERT_GT(before, 0);  // the counter works: construction allocates
   int valid = 0;
   for (std::size_t i = 1; i < frames.size(); ++i) valid += pipe.process(frames[i], fl.frames_ns[i]).fix.valid ? 1 : 0;
   EXPECT_EQ(g_allocations.load() - before, 0);

@@ -74,6 +74,18 @@ TEST(TelemetryBuffer, FramesOutsideTheCoveredSpanAreMissing) {
   EXPECT_EQ(buf.attitude_at(110 * kMs).status, FixStatus::ok);
 }
 
+TEST(TelemetryBuffer, CoversOnceANewerSampleArrived) {
+  TelemetryParams p;
+  p.latency_ns = 5 * kMs;
+  TelemetryBuffer buf(p);
+  EXPECT_FALSE(buf.covers(0));
+  buf.push(att(0, 0, 0, 0));
+  EXPECT_FALSE(buf.covers(0));  // needs t + 5 ms
+  buf.push(att(20, 0, 0, 0));
+  EXPECT_TRUE(buf.covers(15 * kMs));
+  EXPECT_FALSE(buf.covers(16 * kMs));
+}
+
 TEST(TelemetryBuffer, GapOverTheLimitGivesTelemetryGap) {
   TelemetryParams p;
   p.max_gap_ns = 50 * kMs;

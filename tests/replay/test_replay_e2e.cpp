@@ -330,6 +330,11 @@ TEST(ReplayE2E, BadInputGivesOneLineErrorsAndWritesNothing) {
     EXPECT_NE(o.error_line.find("[smoothing] step_hm: unknown key"), std::string::npos) << o.error_line;
     EXPECT_FALSE(o.out_exists);
 
+    o = replay_bad(good, "bad_size.out", "--set camera.width_px=640");
+    EXPECT_NE(o.rc, 0);
+    EXPECT_NE(o.error_line.find("frames are 320x180 but [camera]"), std::string::npos) << o.error_line;
+    EXPECT_FALSE(o.out_exists);
+
     o = replay_bad(good, "bad_set.out", "--set detector.min_scor=0.5");
     EXPECT_NE(o.rc, 0);
     EXPECT_NE(o.error_line.find("--set detector.min_scor=0.5: [detector] min_scor: unknown key"), std::string::npos)

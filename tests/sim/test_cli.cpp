@@ -60,7 +60,10 @@ TEST_F(SimCli, LandingRecordingIsValidConsistentAndDeterministic) {
     EXPECT_EQ((*truth)[i].t_ns, ra.frames()[i].t_ns);
     EXPECT_TRUE((*truth)[i].target_visible.value());
   }
-  EXPECT_NEAR(-(*truth)[0].uav_ned_m->z(), 20.0, 2.0);  // 17 ms into a fast descent
+  // 20 m → 2 m in 0.5 s: the first frame is 17 ms into a fast descent, the last near 2 m.
+  EXPECT_GT(-truth->front().uav_ned_m->z(), 15.0);
+  EXPECT_LT(-truth->front().uav_ned_m->z(), 20.1);
+  EXPECT_NEAR(-truth->back().uav_ned_m->z(), 2.0, 0.3);
   // Telemetry covers every frame; baro is the height above the platform plus its error.
   EXPECT_LT(ra.telemetry().attitude.front().t_ns, ra.frames().front().t_ns);
   EXPECT_GT(ra.telemetry().attitude.back().t_ns, ra.frames().back().t_ns);

@@ -257,7 +257,13 @@ int run(const Options& o) {
     if (!vis.t_ns.empty() && std::is_sorted(vis.t_ns.begin(), vis.t_ns.end())) visibility = std::move(vis);
   }
 
-  tvp::pipeline::Pipeline pipe(cfg);
+  std::optional<tvp::pipeline::Pipeline> pipe_storage;
+  try {
+    pipe_storage.emplace(cfg);
+  } catch (const std::invalid_argument& e) {  // e.g. a detector parameter it rejects
+    throw std::runtime_error(cfg.path + ": " + e.what());
+  }
+  tvp::pipeline::Pipeline& pipe = *pipe_storage;
   StagedOutputs out(in.out_dir);
   tvp::recording::FixesCsvWriter fixes_csv(out.staged("fixes.csv"));
 

@@ -25,8 +25,10 @@ enum class ThresholdMode : std::uint8_t {
   adaptive = 0,
   /// One Otsu threshold for the whole search region: cheapest, fails under shadows.
   otsu = 1,
-  /// While locked, the midpoint of the locked target's measured white and black levels
-  /// (the search region is small then, so one value fits); adaptive until the first lock.
+  /// While tracking, the midpoint of the locked target's measured white and black levels
+  /// (the search region is small then, so one value fits); adaptive before the lock and
+  /// while growing after a loss. A sudden gain change or a shadow edge across the target
+  /// loses the lock for a frame (then adaptive re-acquires it).
   learned = 2,
 };
 
@@ -158,7 +160,9 @@ struct Detection {
   double area_px2 = 0;  ///< apparent area of the detected target's extent, px² (size²)
   /// eq. 6 ratio used this frame: the big target's pixel area / height, px²/m (0 = unknown).
   double switch_ratio = 0;
-  bool big_cut_by_border = false;  ///< big target judged cut by the image border
+  /// The big target's square extent (measured, or predicted from the small one) is not
+  /// entirely inside the image: the small target is then preferred.
+  bool big_cut_by_border = false;
   double white_dn = 0, black_dn = 0;  ///< levels measured on the target
   cv::Rect search_region;             ///< region searched this frame
   StageTimings timings;
@@ -213,6 +217,7 @@ class Detector {
   bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;
   void correlate(Candidate& cand, bool local_levels) noexcept;
   double threshold_at(double x, double y) const noexcept;
+  bool extent_inside(const Eigen::Vector2d& c, double s, double angle, double margin_px) const noexcept;
   double sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept;
 
   const cv::Mat* frame_ = nullptr;  // frame of the current detect() call
@@ -253,6 +258,8 @@ class Detector {
   TargetKind last_kind_ = TargetKind::none;
   Eigen::Vector2d last_c_ = Eigen::Vector2d::Zero(), vel_ = Eigen::Vector2d::Zero();
   double last_size_ = 0;  // size of last_kind_
+  double last_angle_ = 0;
+  double last_ratio_ = 0;  // eq. 6 ratio of the last detection
   double last_white_ = 0, last_black_ = 0;
   double grow_side_ = 0;
   int frames_since_found_ = 0;

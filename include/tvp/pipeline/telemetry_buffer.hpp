@@ -56,6 +56,12 @@ class TelemetryBuffer {
   void clear() noexcept;
 
   AttitudeAt attitude_at(std::int64_t frame_t_ns) const noexcept;
+  /// Whether a sample at or after frame_t_ns + latency has arrived, i.e. attitude_at()
+  /// can interpolate. A live caller holds a frame until this is true or max_gap has
+  /// passed (then the frame gets telemetry_missing / telemetry_gap).
+  bool covers(std::int64_t frame_t_ns) const noexcept {
+    return !att_.empty() && att_.back().t_ns >= frame_t_ns + params_.latency_ns;
+  }
   HeightAt height_at(std::int64_t frame_t_ns) const noexcept;
 
   std::size_t attitude_count() const noexcept { return att_.size(); }
