@@ -9,6 +9,7 @@ set(TVP_STAGES
   config      # TOML configuration with file/line/key errors
   pipeline    # telemetry buffer, per-frame fix, smoothing
   link        # MAVLink 2 and NMEA 0183 encoders/parsers (pure)
+  output      # per-fix FC output streams (NMEA epochs, MAVLink frames) at their rates
   serial      # termios serial port (hardware edge)
 )
 foreach(stage IN LISTS TVP_STAGES)

@@ -223,6 +223,19 @@ void Detector::binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int 
       std::copy(r0, r0 + w, out);
       continue;
     }
+    if (dec >= 4) {
+      // Large decimation is only used for large tracked targets (>= 4·track_min_dec_px),
+      // whose white margin is many pixels wide: the max over a sparse 2×2 subset of each
+      // block is enough, and keeps the cost proportional to the region / dec².
+      const int q0 = dec / 4, q1 = (3 * dec) / 4;
+      const std::uint8_t* ra = grey.ptr<std::uint8_t>(roi.y + y * dec + q0) + roi.x;
+      const std::uint8_t* rb = grey.ptr<std::uint8_t>(roi.y + y * dec + q1) + roi.x;
+      for (int x = 0; x < w; ++x) {
+        const int b = x * dec;
+        out[x] = std::max(std::max(ra[b + q0], ra[b + q1]), std::max(rb[b + q0], rb[b + q1]));
+      }
+      continue;
+    }
     // Vertical max of the dec rows (vectorises), then the horizontal max of each group.
     std::uint8_t* v = vmax_.data();
     std::copy(r0, r0 + w * dec, v);
@@ -230,15 +243,7 @@ void Detector::binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int 
       const std::uint8_t* r = grey.ptr<std::uint8_t>(roi.y + y * dec + k) + roi.x;
       for (int x = 0; x < w * dec; ++x) v[x] = std::max(v[x], r[x]);
     }
-    if (dec == 2) {
-      for (int x = 0; x < w; ++x) out[x] = std::max(v[2 * x], v[2 * x + 1]);
-    } else {
-      for (int x = 0; x < w; ++x) {
-        std::uint8_t m = v[x * dec];
-        for (int q = 1; q < dec; ++q) m = std::max(m, v[x * dec + q]);
-        out[x] = m;
-      }
-    }
+    for (int x = 0; x < w; ++x) out[x] = std::max(v[2 * x], v[2 * x + 1]);
   }
 
   // Tile minima and maxima: vertical min/max over the tile's rows, then per tile.

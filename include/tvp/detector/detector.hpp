@@ -35,7 +35,8 @@ enum class ThresholdMode : std::uint8_t {
 struct DetectorParams {
   // ---- binarisation ----
   ThresholdMode threshold_mode = ThresholdMode::adaptive;
-  /// Full-frame segmentation runs on a 2×2-max-decimated image (factor, 1/2/4/8).
+  /// Full-frame segmentation runs on a 2×2-max-decimated image (factor, 1/2/4/8; at 4
+  /// and 8 the max is taken over a sparse 2×2 subset of each block).
   /// Max-decimation erodes dark areas, so the white margin that isolates the arrow
   /// survives down to 10-px targets; 2 = 4× fewer pixels to label. 1 = slowest, finds
   /// smaller targets; 4 loses targets below ~20 px.

@@ -1,0 +1,1 @@
+tvp_add_test(test_output SOURCES test_fix_outputs.cpp DEPS tvp::output)
