@@ -16,7 +16,8 @@ bin=build/release/tools
 rec=build/demo/landing
 out=build/demo/landing-replay
 
-if [ ! -f "$rec/frames.csv" ]; then
+# .rendered marks a finished render (an interrupted one is rendered again).
+if [ ! -f "$rec/.rendered" ]; then
   echo "tvp: rendering the demo landing into $rec (once) ..." >&2
   rm -rf "$rec"
   mkdir -p build/demo
@@ -25,6 +26,7 @@ if [ ! -f "$rec/frames.csv" ]; then
   "$bin/tvp-sim/tvp-sim" --scenario landing --start-height-m 60 --end-height-m 0.3 \
     --width 1280 --height 720 --duration-s 5 --max-supersample 3 --seed 4 \
     --threads "$(nproc)" --out "$rec"
+  touch "$rec/.rendered"
 fi
 
 # The compressed landing descends at up to ~50 m/s high up; the vertical step limit of

@@ -304,6 +304,7 @@ void read_smoothing(const Context& ctx, const toml::table& root, SmoothingConfig
   m.max_speed_m_s = s.number("max_speed_m_s", m.max_speed_m_s, above(0.0));
   m.gate_margin_m = s.number("gate_margin_m", m.gate_margin_m, at_least(0.0));
   m.confirm_frames = s.integer("confirm_frames", m.confirm_frames, 1, 1000);
+  m.acquire_frames = s.integer("acquire_frames", m.acquire_frames, 1, 1000);
   s.finish();
 }
 

@@ -832,65 +832,9 @@ void Detector::correlate(Candidate& cand, bool local_levels) noexcept {
   cand.score = std::min(1.0, best - 0.25 * (sm - sp) * delta);
 }
 
-const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
-  const auto t_start = Clock::now();
-  if (grey.type() != CV_8UC1 || grey.cols != width_ || grey.rows != height_) {
-    throw std::invalid_argument("Detector::detect: expected a " + std::to_string(width_) + "×" +
-                                std::to_string(height_) + " CV_8UC1 frame");
-  }
-  frame_ = &grey;
-  det_.timings = StageTimings{};
-  const double ratio_bs = spec_.big_size_m / spec_.small_size_m;
-  const bool have_h = height_hint_m > 0 && p_.fx_px > 0;
-
-  // ---- search region (§3.2.4–3.2.5) ----
-  cv::Rect region(0, 0, width_, height_);
-  SearchMode mode = SearchMode::full;
-  int dec = p_.decimate;
-  if (locked_) {
-    const double s_big = last_kind_ == TargetKind::big ? last_size_ : last_size_ * ratio_bs;
-    const double s_small = s_big / ratio_bs;
-    const Eigen::Vector2d c = last_c_ + vel_;
-    // Keep the small target resolvable whenever the next frame may switch to it: the big
-    // one near the border, or the eq. 6 ratio above the lower threshold.
-    const bool big_fits = extent_inside(c, s_big, last_angle_, 0.0);
-    const bool big_near_border = !extent_inside(c, 1.1 * s_big, last_angle_, 2.0 * vel_.norm() + 4.0);
-    const bool near_switch = last_ratio_ > p_.thresh_val_px2_per_m * (1 - p_.switch_hysteresis);
-    const double s_roi = (use_small_ || !big_fits) ? s_small : s_big;
-    const double s_dec = (use_small_ || big_near_border || near_switch) ? s_small : s_big;
-    double side = p_.track_roi_scale * s_roi + 2.0 * p_.track_motion_gain * vel_.norm() + 8.0;
-    mode = SearchMode::tracking;
-    if (frames_since_found_ > 0) {
-      mode = SearchMode::growing;
-      side *= std::pow(p_.grow_factor, frames_since_found_);
-    }
-    if (side >= 2.0 * std::max(width_, height_)) {
-      locked_ = false;  // the region has grown to the whole frame: back to full search
-      mode = SearchMode::full;
-    } else {
-      const int x0 = static_cast<int>(std::floor(c.x() - 0.5 * side));
-      const int y0 = static_cast<int>(std::floor(c.y() - 0.5 * side));
-      const int sd = static_cast<int>(std::ceil(side));
-      region = cv::Rect(x0, y0, sd, sd) & cv::Rect(0, 0, width_, height_);
-      dec = 1;
-      while (dec * 2 <= p_.max_track_decimate && s_dec / (dec * 2) >= p_.track_min_dec_px) dec *= 2;
-      const double cap = static_cast<double>(dec_.size());
-      while (static_cast<double>(region.width / dec + 1) * (region.height / dec + 1) > cap) dec *= 2;
-      if (region.width < 4 * dec || region.height < 4 * dec) {
-        region = cv::Rect(0, 0, width_, height_);
-        dec = p_.decimate;
-        mode = SearchMode::full;
-        locked_ = false;
-      }
-    }
-  }
-  det_.mode = mode;
-  det_.search_region = region;
-  det_.timings.decimation = dec;
-
-  binarise_and_label(grey, region, dec);
-
-  // ---- candidates: geometric prefilters on the decimated components ----
+// Geometric prefilters on the decimated components, then refinement, correlation and
+// checks; verified candidates are appended to verified_ (duplicates of earlier ones skipped).
+void Detector::evaluate_components(const cv::Mat& grey, const cv::Rect& region, int dec, double s_lo, double s_hi) {
   const auto t_match = Clock::now();
   int n_cand = 0;
   for (int i = 0; i < n_comps_; ++i) {
@@ -898,6 +842,7 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     const int bw = c.x1 - c.x0 + 1, bh = c.y1 - c.y0 + 1;
     const double s_est = ((std::max(bw, bh) + 1) * dec + dec) * kBboxToSide;
     if (s_est < 0.7 * p_.min_size_px || s_est > 1.3 * p_.max_size_px) continue;
+    if (s_est < s_lo || s_est > s_hi) continue;
     if (static_cast<double>(std::max(bw, bh) + 1) > p_.max_aspect * (std::min(bw, bh) + 1)) continue;
     if (static_cast<double>(c.depth) < p_.min_depth_dn * static_cast<double>(c.area)) continue;
     if (c.area >= 12) {
@@ -906,7 +851,7 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     }
     cand_idx_[static_cast<std::size_t>(n_cand++)] = i;
   }
-  det_.timings.candidates = n_cand;
+  det_.timings.candidates += n_cand;
   const int n_eval = std::min(n_cand, p_.max_candidates);
   std::partial_sort(cand_idx_.begin(), cand_idx_.begin() + n_eval, cand_idx_.begin() + n_cand,
                     [&](int a, int b) {
@@ -914,7 +859,6 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
                       const Component& cb = comps_[static_cast<std::size_t>(b)];
                       return ca.depth * cb.area > cb.depth * ca.area;  // mean depth, deepest first
                     });
-  n_verified_ = 0;
   for (int q = 0; q < n_eval; ++q) {
     const Component& c = comps_[static_cast<std::size_t>(cand_idx_[static_cast<std::size_t>(q)])];
     const int bw = c.x1 - c.x0 + 1, bh = c.y1 - c.y0 + 1;
@@ -977,6 +921,112 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     if (p_.homography_min_px > 0 && cand.size_px >= p_.homography_min_px) refine_homography(grey, cand);
     if (n_verified_ < static_cast<int>(verified_.size())) verified_[static_cast<std::size_t>(n_verified_++)] = cand;
   }
+
+  det_.timings.match_ms += ms_since(t_match);
+}
+
+const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
+  const auto t_start = Clock::now();
+  if (grey.type() != CV_8UC1 || grey.cols != width_ || grey.rows != height_) {
+    throw std::invalid_argument("Detector::detect: expected a " + std::to_string(width_) + "×" +
+                                std::to_string(height_) + " CV_8UC1 frame");
+  }
+  frame_ = &grey;
+  det_.timings = StageTimings{};
+  const double ratio_bs = spec_.big_size_m / spec_.small_size_m;
+  const bool have_h = height_hint_m > 0 && p_.fx_px > 0;
+
+  // ---- search region (§3.2.4–3.2.5) ----
+  cv::Rect region(0, 0, width_, height_), small_region;
+  SearchMode mode = SearchMode::full;
+  int dec = p_.decimate, small_dec = 1;
+  bool small_pass = false;
+  double s_lo = 0, s_hi = 1e30, s_track = 0;  // size window of the main pass; predicted big side
+  double s_roi_track = 0;
+  bool want_small_too = false;
+  if (locked_) {
+    const double s_big = last_kind_ == TargetKind::big ? last_size_ : last_size_ * ratio_bs;
+    const double s_small = s_big / ratio_bs;
+    const Eigen::Vector2d c = last_c_ + vel_;
+    // Keep the small target resolvable whenever the next frame may switch to it: the big
+    // one near the border, or the eq. 6 ratio above the lower threshold.
+    const bool big_fits = extent_inside(c, s_big, last_angle_, 0.0);
+    const bool big_near_border = !extent_inside(c, 1.1 * s_big, last_angle_, 2.0 * vel_.norm() + 4.0);
+    const bool near_switch = last_ratio_ > p_.thresh_val_px2_per_m * (1 - p_.switch_hysteresis);
+    const double s_roi = (use_small_ || !big_fits) ? s_small : s_big;
+    const double s_dec = s_roi;
+    s_track = s_big;
+    s_roi_track = s_roi;
+    want_small_too = s_roi == s_big && (big_near_border || near_switch);
+    // While tracking the big one, search the small one's neighbourhood too, at the small
+    // one's decimation (it sits at the big one's centre).
+    small_pass = s_roi == s_big && (big_near_border || near_switch) && frames_since_found_ == 0;
+    double side = p_.track_roi_scale * s_roi + 2.0 * p_.track_motion_gain * vel_.norm() + 8.0;
+    mode = SearchMode::tracking;
+    if (frames_since_found_ > 0) {
+      mode = SearchMode::growing;
+      side *= std::pow(p_.grow_factor, frames_since_found_);
+    }
+    if (side >= 2.0 * std::max(width_, height_)) {
+      locked_ = false;  // the region has grown to the whole frame: back to full search
+      mode = SearchMode::full;
+    } else {
+      const int x0 = static_cast<int>(std::floor(c.x() - 0.5 * side));
+      const int y0 = static_cast<int>(std::floor(c.y() - 0.5 * side));
+      const int sd = static_cast<int>(std::ceil(side));
+      region = cv::Rect(x0, y0, sd, sd) & cv::Rect(0, 0, width_, height_);
+      dec = 1;
+      while (dec * 2 <= p_.max_track_decimate && s_dec / (dec * 2) >= p_.track_min_dec_px) dec *= 2;
+      const double cap = static_cast<double>(dec_.size());
+      while (static_cast<double>(region.width / dec + 1) * (region.height / dec + 1) > cap) dec *= 2;
+      if (region.width < 4 * dec || region.height < 4 * dec) {
+        region = cv::Rect(0, 0, width_, height_);
+        dec = p_.decimate;
+        mode = SearchMode::full;
+        locked_ = false;
+      }
+    }
+  }
+  if (small_pass && mode == SearchMode::tracking) {
+    const double s_small = (last_kind_ == TargetKind::big ? last_size_ : last_size_ * ratio_bs) / ratio_bs;
+    const Eigen::Vector2d c = last_c_ + vel_;
+    const double side = p_.track_roi_scale * s_small + 2.0 * p_.track_motion_gain * vel_.norm() + 8.0;
+    small_region = cv::Rect(static_cast<int>(std::floor(c.x() - 0.5 * side)), static_cast<int>(std::floor(c.y() - 0.5 * side)),
+                            static_cast<int>(std::ceil(side)), static_cast<int>(std::ceil(side))) &
+                   cv::Rect(0, 0, width_, height_);
+    small_dec = 1;
+    while (small_dec * 2 <= p_.max_track_decimate && s_small / (small_dec * 2) >= p_.track_min_dec_px) small_dec *= 2;
+    small_pass = small_region.width >= 4 * small_dec && small_region.height >= 4 * small_dec &&
+                 static_cast<double>(small_region.width / small_dec + 1) * (small_region.height / small_dec + 1) <=
+                     static_cast<double>(dec_.size());
+  } else {
+    small_pass = false;
+  }
+  if (mode == SearchMode::tracking) {
+    // Tracking: only components near the predicted size of the target(s) searched; the
+    // big region also holds the small one, kept when a switch may be near and the
+    // separate small pass is not run.
+    const bool small_in_main = want_small_too && !small_pass;
+    const double lo_target = (s_roi_track == s_track && !small_in_main) ? s_track : s_track / ratio_bs;
+    s_lo = lo_target / p_.track_size_tolerance;
+    s_hi = s_roi_track * p_.track_size_tolerance;
+  }
+  det_.mode = mode;
+  det_.search_region = region;
+  det_.timings.decimation = dec;
+
+  binarise_and_label(grey, region, dec);
+
+  // ---- candidates ----
+  n_verified_ = 0;
+  evaluate_components(grey, region, dec, s_lo, s_hi);
+  if (small_pass) {
+    binarise_and_label(grey, small_region, small_dec);
+    const double s_small = s_track / ratio_bs;
+    evaluate_components(grey, small_region, small_dec, s_small / p_.track_size_tolerance,
+                        s_small * p_.track_size_tolerance);
+  }
+  const auto t_classify = Clock::now();
 
   // ---- classification: which target is each verified candidate ----
   int best_big = -1, best_small = -1;
@@ -1061,7 +1111,7 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     kind = TargetKind::small;
   }
   det_.timings.matched = n_verified_;
-  det_.timings.match_ms = ms_since(t_match);
+  det_.timings.match_ms += ms_since(t_classify);  // classification and selection count as matching
 
   if (chosen >= 0) {
     const Candidate& cd = verified_[static_cast<std::size_t>(chosen)];

@@ -32,6 +32,7 @@ SmootherParams smoother_params(const config::Config& cfg) {
   p.max_speed_m_s = s.max_speed_m_s;
   p.gate_margin_m = s.gate_margin_m;
   p.confirm_frames = s.confirm_frames;
+  p.acquire_frames = s.acquire_frames;
   return p;
 }
 
@@ -201,6 +202,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       break;
     }
     case SmoothedState::Kind::implausible:
+    case SmoothedState::Kind::acquiring:  // not yet confirmed: a consistency gate too
       f.valid = false;
       f.status = FixStatus::implausible;
       f.uav_ned_m = r.raw.uav_ned_m;

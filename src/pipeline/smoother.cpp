@@ -16,7 +16,7 @@ bool Smoother::consistent(const Measurement& a, const Measurement& b) const noex
 SmoothedState Smoother::update(std::int64_t t_ns, const Measurement* m) noexcept {
   SmoothedState s;
   if (m == nullptr) {
-    if (have_output_ && t_ns - last_accepted_.t_ns <= p_.hold_ns) {
+    if (have_output_ && run_ >= p_.acquire_frames && t_ns - last_accepted_.t_ns <= p_.hold_ns) {
       s.kind = SmoothedState::Kind::held;
       s.ned_m = out_ned_m_;
       s.yaw_valid = out_yaw_valid_;
@@ -49,8 +49,10 @@ SmoothedState Smoother::update(std::int64_t t_ns, const Measurement* m) noexcept
     out_yaw_valid_ = m->yaw_valid;
     out_yaw_rad_ = geometry::wrap_pi(m->yaw_rad);
     have_output_ = true;
+    run_ = 1;
     s.reset = true;
   } else {
+    ++run_;
     // §3.4: move towards the measurement by at most one step (the N/E step as a vector,
     // so the direction of motion is kept).
     const Eigen::Vector2d d_ne = m->ned_m.head<2>() - out_ned_m_.head<2>();
@@ -67,7 +69,7 @@ SmoothedState Smoother::update(std::int64_t t_ns, const Measurement* m) noexcept
   }
   last_accepted_ = *m;
 
-  s.kind = SmoothedState::Kind::fresh;
+  s.kind = run_ >= p_.acquire_frames ? SmoothedState::Kind::fresh : SmoothedState::Kind::acquiring;
   s.ned_m = out_ned_m_;
   s.yaw_valid = out_yaw_valid_;
   s.yaw_rad = out_yaw_rad_;
@@ -77,6 +79,7 @@ SmoothedState Smoother::update(std::int64_t t_ns, const Measurement* m) noexcept
 
 void Smoother::reset() noexcept {
   have_output_ = false;
+  run_ = 0;
   out_yaw_valid_ = false;
   candidates_ = 0;
 }

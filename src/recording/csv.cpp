@@ -102,14 +102,15 @@ CsvTable CsvTable::parse(std::string text, std::string name) {
             throw CsvError(t.name_ + ":" + std::to_string(line_no) + ": header names column " + quoted(row[i]) +
                            " twice");
       }
-      t.header_ = row;
+      t.header_.assign(row.begin(), row.end());
       have_header = true;
       continue;
     }
     if (row.size() != t.header_.size())
       throw CsvError(t.name_ + ":" + std::to_string(line_no) + ": " + std::to_string(row.size()) +
                      " cells, the header has " + std::to_string(t.header_.size()) + " columns");
-    t.cells_.insert(t.cells_.end(), row.begin(), row.end());
+    for (const std::string_view c : row)
+      t.cells_.push_back({static_cast<std::size_t>(c.data() - all.data()), c.size()});
     t.line_of_row_.push_back(line_no);
   }
   if (!have_header) throw CsvError(t.name_ + ": empty file, expected a header line");
@@ -133,7 +134,7 @@ std::size_t CsvTable::require_column(std::string_view column) const {
 }
 
 void CsvTable::fail(std::size_t row, std::size_t col, const std::string& what) const {
-  throw CsvError(name_ + ":" + std::to_string(line_of(row)) + ": column '" + std::string(header_[col]) + "' (" +
+  throw CsvError(name_ + ":" + std::to_string(line_of(row)) + ": column '" + header_[col] + "' (" +
                  std::to_string(col + 1) + "): " + what);
 }
 

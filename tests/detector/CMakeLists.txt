@@ -4,6 +4,9 @@ if(TVP_BUILD_BENCHMARKS)
   add_executable(bench_detector bench_detector.cpp)
   target_link_libraries(bench_detector PRIVATE tvp::detector opencv_imgproc benchmark::benchmark)
   tvp_target_warnings(bench_detector)
+  add_test(NAME bench_detector_smoke
+           COMMAND bench_detector --benchmark_filter=FullFrame/1920|Tracked/40 --benchmark_min_time=0.01)
+  set_tests_properties(bench_detector_smoke PROPERTIES LABELS "bench")
   # AprilTag 3 comparison (Debian libapriltag-dev).
   find_library(TVP_APRILTAG_LIB apriltag)
   find_library(TVP_APRILTAG_UTILS_LIB apriltag-utils)

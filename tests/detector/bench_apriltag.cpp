@@ -5,7 +5,7 @@
 // of the pose, and the same motion blur (<= 3 px) and noise (σ = 3 DN) are added to both.
 // Sizes 10–600 px log-uniform, all rotations, tilt <= 20°. One thread.
 //
-//   bench_apriltag [--frames N] [--benchmark_filter=...]
+//   bench_apriltag [--frames=N] [--benchmark_filter=...]
 // Counters: det_rate = fraction of frames where the target was found within
 // max(3 px, 0.1·size) of the truth; ms per frame is Google Benchmark's time.
 #include <benchmark/benchmark.h>
@@ -168,7 +168,6 @@ void BM_Tvp(benchmark::State& state) {
   }
   state.counters["det_rate"] = static_cast<double>(ok) / static_cast<double>(n);
 }
-BENCHMARK(BM_Tvp)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 void BM_AprilTag(benchmark::State& state) {
   make_frames();
@@ -199,7 +198,6 @@ void BM_AprilTag(benchmark::State& state) {
   apriltag_detector_destroy(td);
   tag36h11_destroy(tf);
 }
-BENCHMARK(BM_AprilTag)->Arg(1)->Arg(2)->ArgName("decimate")->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 
@@ -208,6 +206,11 @@ int main(int argc, char** argv) {
     if (std::strncmp(argv[i], "--frames=", 9) == 0) g_frames = std::max(1, std::atoi(argv[i] + 9));
   }
   benchmark::Initialize(&argc, argv);
+  // Every benchmark processes each frame exactly once (iterations = frames), so that the
+  // detection rates are over the same frame set.
+  benchmark::RegisterBenchmark("BM_Tvp", BM_Tvp)->Unit(benchmark::kMillisecond)->Iterations(g_frames);
+  benchmark::RegisterBenchmark("BM_AprilTag", BM_AprilTag)
+      ->Arg(1)->Arg(2)->ArgName("decimate")->Unit(benchmark::kMillisecond)->Iterations(g_frames);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

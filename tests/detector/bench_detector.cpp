@@ -58,6 +58,9 @@ void BM_Tracked(benchmark::State& state) {
     const auto& d = det.detect(img, 0);
     found += d.found;
     tracking += d.mode == tvp::SearchMode::tracking;
+    state.counters["cands"] = d.timings.candidates;
+    state.counters["dec"] = d.timings.decimation;
+    state.counters["region_px"] = d.search_region.area();
     benchmark::DoNotOptimize(d.center_px);
   }
   state.counters["found"] = benchmark::Counter(found, benchmark::Counter::kAvgIterations);

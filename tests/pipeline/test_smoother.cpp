@@ -134,6 +134,22 @@ TEST(Smoother, ImplausibleJumpIsNotValidUntilConfirmed) {
   EXPECT_NEAR(o.ned_m.x(), 60.0, 1e-12);
 }
 
+TEST(Smoother, AcquireFramesDelaysTheFirstValidOutput) {
+  SmootherParams p;
+  p.acquire_frames = 3;
+  Smoother s(p);
+  Measurement m = meas(0, 1, 1, -20);
+  EXPECT_EQ(s.update(m.t_ns, &m).kind, SmoothedState::Kind::acquiring);
+  EXPECT_EQ(s.update(1 * kFrameNs, nullptr).kind, SmoothedState::Kind::none);  // nothing valid to hold
+  m = meas(2, 1, 1, -20);
+  EXPECT_EQ(s.update(m.t_ns, &m).kind, SmoothedState::Kind::acquiring);
+  m = meas(3, 1, 1, -20);
+  const SmoothedState o = s.update(m.t_ns, &m);
+  EXPECT_EQ(o.kind, SmoothedState::Kind::fresh);
+  EXPECT_TRUE(o.valid());
+  EXPECT_EQ(s.update(4 * kFrameNs, nullptr).kind, SmoothedState::Kind::held);
+}
+
 TEST(Smoother, MissingYawMakesOutputYawInvalidWithoutTouchingPosition) {
   Smoother s(SmootherParams{});
   Measurement m = meas(0, 0, 0, -10, 45);

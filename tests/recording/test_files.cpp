@@ -7,6 +7,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "tvp/recording/csv.hpp"
@@ -20,7 +22,7 @@ namespace fs = std::filesystem;
 class TempDir {
  public:
   TempDir() {
-    path_ = fs::temp_directory_path() / ("tvp-recording-test-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
+    path_ = fs::temp_directory_path() / ("tvp-recording-test-" + std::to_string(::getpid()) + "-" +
                                          ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(path_);
     fs::create_directories(path_);
@@ -84,6 +86,12 @@ TEST(Csv, TableToleratesCrlfSpacesAndBlankLines) {
   EXPECT_EQ(t.cell(1, 2), "");
   EXPECT_EQ(t.line_of(1), 4);
   EXPECT_EQ(t.require_column("b"), 1u);
+  // Short texts live in the string's inline buffer: copies and moves must stay valid.
+  CsvTable small = CsvTable::parse("x,y\n1,2\n", "small.csv");
+  const CsvTable copy = small;
+  const CsvTable moved = std::move(small);
+  EXPECT_EQ(copy.cell(0, 1), "2");
+  EXPECT_EQ(moved.cell(0, 0), "1");
 }
 
 TEST(Frames, RoundTripIsByteIdentical) {

@@ -41,6 +41,8 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
+void rewrite(const fs::path& file, const std::string& text) { std::ofstream(file, std::ios::binary) << text; }
+
 /// Runs a shell command, stdout+stderr into log; returns the exit status.
 int run(const std::string& cmd, const fs::path& log) {
   const int rc = std::system((cmd + " > '" + log.string() + "' 2>&1").c_str());
@@ -214,6 +216,49 @@ TEST(ReplayE2E, PlainVideoWithTelemetryAndAnnotatedVideo) {
   EXPECT_EQ(n, 30);
   EXPECT_EQ(frame.cols, 320);
   EXPECT_TRUE(fs::exists(out / "north_east.png"));
+
+  // An RTK-style reference (WGS84 only) is converted through [survey] and gives the same
+  // accuracy as the renderer's NED truth.
+  {
+    std::istringstream in(slurp(rec / "truth.csv"));
+    std::string header, line;
+    std::getline(in, header);
+    std::vector<std::string> names;
+    std::stringstream hs(header);
+    for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
+    auto col = [&](const std::string& column) {
+      return static_cast<std::size_t>(std::find(names.begin(), names.end(), column) - names.begin());
+    };
+    const std::size_t it = col("t_ns"), ilat = col("lat_deg"), ilon = col("lon_deg"), ialt = col("alt_m");
+    ASSERT_LT(std::max({it, ilat, ilon, ialt}), names.size());
+    std::string rtk = "t_ns,lat_deg,lon_deg,alt_m\n";
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+      rtk += cells[it] + "," + cells[ilat] + "," + cells[ilon] + "," + cells[ialt] + "\n";
+    }
+    rewrite(kDir / "plain_rtk.csv", rtk);
+  }
+  const fs::path out_ned = kDir / "plain.ned", out_rtk = kDir / "plain.rtk";
+  fs::remove_all(out_ned);
+  fs::remove_all(out_rtk);
+  ASSERT_EQ(run(kReplay + " '" + rec.string() + "' --quiet --out '" + out_ned.string() + "' --reference '" +
+                    (rec / "truth.csv").string() + "'",
+                log),
+            0)
+      << slurp(log);
+  ASSERT_EQ(run(kReplay + " '" + rec.string() + "' --quiet --out '" + out_rtk.string() + "' --reference '" +
+                    (kDir / "plain_rtk.csv").string() + "'",
+                log),
+            0)
+      << slurp(log);
+  const json ned = json::parse(slurp(out_ned / "summary.json"));
+  const json rtk = json::parse(slurp(out_rtk / "summary.json"));
+  EXPECT_EQ(rtk["reference"]["matched_fixes"], ned["reference"]["matched_fixes"]);
+  // The WGS84 columns carry 1e-10° (≈ 11 µm): the two agree to well under a millimetre.
+  EXPECT_NEAR(rtk["reference"]["horizontal_m"]["rms"].get<double>(), ned["reference"]["horizontal_m"]["rms"].get<double>(),
+              1e-3);
 }
 
 // ---- bad input: one clear line naming the file, exit code != 0, nothing written ----
@@ -249,7 +294,6 @@ fs::path copy_recording(const fs::path& src, const std::string& name) {
   return dst;
 }
 
-void rewrite(const fs::path& file, const std::string& text) { std::ofstream(file, std::ios::binary) << text; }
 
 TEST(ReplayE2E, BadInputGivesOneLineErrorsAndWritesNothing) {
   const fs::path good = render("small", "--scenario hover --height-m 20 --width 320 --height 180 --duration-s 1 --seed 18");

@@ -7,9 +7,12 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "tvp/config/config.hpp"
 #include "tvp/recording/recording.hpp"
 
 #ifndef TVP_SIM_EXE
@@ -31,7 +34,10 @@ std::string slurp(const fs::path& p) {
 class SimCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() / "tvp-sim-cli-test";
+    // Unique per test and process: CTest runs tests in parallel, maybe from several builds.
+    root_ = fs::temp_directory_path() /
+            ("tvp-sim-cli-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+             std::to_string(::getpid()));
     fs::remove_all(root_);
     fs::create_directories(root_);
   }
@@ -86,6 +92,29 @@ TEST_F(SimCli, LandingRecordingIsValidConsistentAndDeterministic) {
   const std::string cfg = slurp(root_ / "a" / "config.toml");
   for (const char* key : {"[camera]", "width_px = 320", "[mount]", "[target]", "big_size_m", "[survey]", "heading_deg"})
     EXPECT_NE(cfg.find(key), std::string::npos) << key;
+}
+
+TEST_F(SimCli, RecordingConfigLoadsAndKeepsTheInputsOtherSections) {
+  const fs::path in = root_ / "in.toml";
+  std::ofstream(in) << "[camera]\nwidth_px = 200\nheight_px = 100\nfov_x_deg = 60.0\nk1 = -0.1\n"
+                       "[mount]\nlever_arm_z_m = 0.1\n[survey]\nlat_deg = 47.5\nlon_deg = 8.25\nalt_m = 400.0\n"
+                       "heading_deg = 33.0\n[smoothing]\nstep_h_m = 0.25\n";
+  ASSERT_EQ(run("--config " + in.string() + " --duration-s 0.1 --height-m 20 --out " + (root_ / "r").string()), 0)
+      << slurp(root_ / "log.txt");
+  const config::Config cfg = config::load_file((root_ / "r" / "config.toml").string());
+  EXPECT_EQ(cfg.camera.intrinsics.width_px, 200);
+  EXPECT_DOUBLE_EQ(cfg.camera.distortion.k1, -0.1);
+  EXPECT_DOUBLE_EQ(cfg.camera.fov_x_deg, 60.0);
+  EXPECT_DOUBLE_EQ(cfg.mount.lever_arm_z_m, 0.1);
+  EXPECT_DOUBLE_EQ(cfg.survey.heading_deg, 33.0);
+  EXPECT_DOUBLE_EQ(cfg.survey.lat_deg, 47.5);
+  EXPECT_DOUBLE_EQ(cfg.smoothing.step_h_m, 0.25);
+  // The truth's geodetic positions are relative to the surveyed point.
+  RecordingReader r((root_ / "r").string());
+  const auto truth = r.read_truth();
+  ASSERT_TRUE(truth && !truth->empty());
+  EXPECT_NEAR(truth->front().geodetic->lat_deg, 47.5, 1e-4);
+  EXPECT_NEAR(truth->front().geodetic->alt_m, 420.0, 1.0);
 }
 
 TEST_F(SimCli, NoTargetScenarioAndErrors) {

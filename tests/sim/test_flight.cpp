@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "tvp/geometry/locate.hpp"
@@ -230,7 +232,7 @@ TEST(Flight, TruthRowIsTheExactProjection) {
 }
 
 TEST(Flight, KeyframesAreInterpolatedAndValidated) {
-  const auto dir = std::filesystem::temp_directory_path() / "tvp-sim-keyframes-test";
+  const auto dir = std::filesystem::temp_directory_path() / ("tvp-sim-keyframes-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "k.csv").string();
   std::ofstream(path) << "t_s,north_m,east_m,down_m,roll_deg,pitch_deg,yaw_deg\n"

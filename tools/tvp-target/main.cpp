@@ -105,7 +105,11 @@ int main(int argc, char** argv) {
       for (const TargetKind k : {TargetKind::big, TargetKind::small}) {
         const double side_in = tvp::target::side_m(spec, k) / 0.0254;
         const int n = static_cast<int>(std::lround(side_in * print_dpi));
-        if (n > 40000) throw std::runtime_error("--print-dpi too high: " + std::to_string(n) + " px per side");
+        if (n > 16384) {
+          throw std::runtime_error("--print-dpi " + std::to_string(print_dpi) + " gives " + std::to_string(n) +
+                                   " px per side for the " + (k == TargetKind::big ? "big" : "small") +
+                                   " target (limit 16384): lower it, or print the SVG (vector, physical size)");
+        }
         write_png(out / (k == TargetKind::big ? "print_big.png" : "print_small.png"),
                   tvp::target::render_pattern(spec, k, n, 2));
       }

@@ -92,6 +92,9 @@ struct SmoothingConfig {
   /// ... until this many consecutive measurements agree with each other: then it is a
   /// re-acquisition and the smoother restarts there.
   int confirm_frames = 3;
+  /// After a (re)acquisition the fix becomes valid at the acquire_frames-th consistent
+  /// measurement (1 = at once; 2–3 guard against a single false detection).
+  int acquire_frames = 1;
 };
 
 /// [uncertainty]: 1-σ error sources propagated into each fix (paper §4).

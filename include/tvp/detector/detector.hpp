@@ -121,6 +121,9 @@ struct DetectorParams {
   /// keeps the work per frame roughly constant whatever the target's size.
   int track_min_dec_px = 24;
   int max_track_decimate = 8;
+  /// In tracking, only components whose estimated side is within this factor of the
+  /// predicted side are matched (ground texture of other sizes is skipped).
+  double track_size_tolerance = 2.0;
   /// After a loss the region side is multiplied by this per frame until it covers the frame.
   double grow_factor = 2.0;
 
@@ -213,6 +216,7 @@ class Detector {
 
   void binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int dec);
   int find(int i) noexcept;
+  void evaluate_components(const cv::Mat& grey, const cv::Rect& region, int dec, double s_lo, double s_hi);
   bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
   bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
   bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;

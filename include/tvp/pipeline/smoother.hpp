@@ -19,6 +19,10 @@ struct SmootherParams {
   double max_speed_m_s = 20.0;         ///< horizontal gate: jump > max_speed · Δt + margin is implausible
   double gate_margin_m = 2.0;
   int confirm_frames = 3;  ///< consecutive mutually consistent "implausible" measurements = re-acquisition
+  /// After a (re)start the output becomes valid only at the acquire_frames-th consecutive
+  /// consistent measurement: 1 = at once; 2–3 guard against a single false detection at
+  /// the cost of as many frames of delay.
+  int acquire_frames = 1;
 };
 
 struct Measurement {
@@ -34,6 +38,7 @@ struct SmoothedState {
     fresh,        ///< this frame's measurement, smoothed
     held,         ///< no measurement this frame, last output held (valid, age_ns > 0)
     implausible,  ///< this frame's measurement failed the gate: not valid
+    acquiring,    ///< accepted, but fewer than acquire_frames since the (re)start: not valid
   };
   Kind kind = Kind::none;
   Eigen::Vector3d ned_m = Eigen::Vector3d::Zero();
@@ -62,6 +67,7 @@ class Smoother {
   bool out_yaw_valid_ = false;
   double out_yaw_rad_ = 0.0;
   Measurement last_accepted_;
+  int run_ = 0;         ///< consecutive accepted measurements since the last (re)start
   int candidates_ = 0;  ///< consecutive consistent measurements that failed the gate
   Measurement last_candidate_;
 };

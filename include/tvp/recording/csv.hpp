@@ -25,7 +25,8 @@ class CsvError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// A whole CSV file parsed in memory. Cells are views into the owned text.
+/// A whole CSV file parsed in memory. Cells are kept as offsets into the owned text, so a
+/// table stays valid when copied or moved.
 class CsvTable {
  public:
   /// Reads and splits a file; throws CsvError naming the file when it cannot be read, has
@@ -38,14 +39,15 @@ class CsvTable {
   const std::string& name() const noexcept { return name_; }
   std::size_t rows() const noexcept { return line_of_row_.size(); }
   std::size_t columns() const noexcept { return header_.size(); }
-  const std::vector<std::string_view>& header() const noexcept { return header_; }
+  const std::vector<std::string>& header() const noexcept { return header_; }
 
   std::optional<std::size_t> find_column(std::string_view column) const noexcept;
   /// Throws CsvError "<file>: missing column '<name>' (header: a,b,c)".
   std::size_t require_column(std::string_view column) const;
 
   std::string_view cell(std::size_t row, std::size_t col) const noexcept {
-    return cells_[row * header_.size() + col];
+    const Span& c = cells_[row * header_.size() + col];
+    return std::string_view(text_).substr(c.offset, c.length);
   }
   /// 1-based line number of a data row in the file.
   int line_of(std::size_t row) const noexcept { return line_of_row_[row]; }
@@ -66,9 +68,12 @@ class CsvTable {
 
  private:
   std::string name_;
+  struct Span {
+    std::size_t offset, length;
+  };
   std::string text_;
-  std::vector<std::string_view> header_;
-  std::vector<std::string_view> cells_;  // row-major, rows() × columns()
+  std::vector<std::string> header_;
+  std::vector<Span> cells_;  // row-major, rows() × columns()
   std::vector<int> line_of_row_;
 };
 
