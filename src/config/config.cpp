@@ -362,6 +362,7 @@ void read_detector(const Context& ctx, const toml::table& root, const geometry::
   d.track_motion_gain = s.number("track_motion_gain", d.track_motion_gain, at_least(0.0));
   d.track_min_dec_px = s.integer("track_min_dec_px", d.track_min_dec_px, 1, 10000);
   d.max_track_decimate = s.integer("max_track_decimate", d.max_track_decimate, 1, 64);
+  d.track_size_tolerance = s.number("track_size_tolerance", d.track_size_tolerance, at_least(1.0));
   d.grow_factor = s.number("grow_factor", d.grow_factor, above(1.0));
   d.thresh_val_px2_per_m = s.number("thresh_val_px2_per_m", d.thresh_val_px2_per_m, above(0.0));
   d.switch_hysteresis = s.number("switch_hysteresis", d.switch_hysteresis, Range{0.0, 1.0, false, true});

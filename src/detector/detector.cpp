@@ -563,6 +563,12 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
     black = rank_value(0.5 * dark_frac * static_cast<double>(n));
     white = rank_value(static_cast<double>(n) - 0.5 * (1.0 - dark_frac) * static_cast<double>(n));
     if (white - black < p_.min_target_contrast_dn) return false;
+    if (it == 0) {
+      // The first levels come from around the component itself and stay usable for the
+      // binary fallback even if the mass below turns out contaminated.
+      out.white = white;
+      out.black = black;
+    }
     const double mass = white * static_cast<double>(n) - static_cast<double>(si);
     if (mass <= 0) return false;
     const double mx = (white * static_cast<double>(sx) - static_cast<double>(six)) / mass;
@@ -719,6 +725,14 @@ bool Detector::refine_homography(const cv::Mat& grey, Candidate& cand) const noe
   cand.center_px = c;
   cand.angle_rad = std::atan2(up.x(), -up.y());
   cand.size_px = std::sqrt(area);
+  cand.corners[0] = q0;
+  cand.corners[1] = q1;
+  cand.corners[2] = q2;
+  cand.corners[3] = q3;
+  Eigen::Matrix3d T_inv;
+  T_inv << 1.0 / k, 0, mean.x(), 0, 1.0 / k, mean.y(), 0, 0, 1;
+  cand.homography = T_inv * H;
+  cand.has_corners = true;
   return true;
 }
 
@@ -727,6 +741,40 @@ bool Detector::refine_homography(const cv::Mat& grey, Candidate& cand) const noe
 bool Detector::extent_inside(const Eigen::Vector2d& c, double s, double angle, double margin_px) const noexcept {
   const double h = 0.5 * s * (std::abs(std::cos(angle)) + std::abs(std::sin(angle))) + margin_px;
   return c.x() - h >= 0 && c.y() - h >= 0 && c.x() + h <= width_ - 1 && c.y() + h <= height_ - 1;
+}
+
+// Normalised correlation (eq. 2–4) of the unrotated template with the image sampled
+// through the candidate's homography (pattern → image): verifies an oblique view.
+double Detector::correlate_homography(const Candidate& cand) noexcept {
+  const Eigen::Matrix3d& H = cand.homography;
+  double sum = 0, sum2 = 0;
+  for (int m = 0; m < mask_n_; ++m) {
+    // Template grid offsets are image axes (y down) for rotation 0 = pattern (x, −y).
+    const Eigen::Vector3d q = H * Eigen::Vector3d(mask_u_[static_cast<std::size_t>(m)], -mask_v_[static_cast<std::size_t>(m)], 1.0);
+    const double v = sample_bilinear(*frame_, q.x() / q.z(), q.y() / q.z());
+    sample_[static_cast<std::size_t>(m)] = static_cast<float>(v);
+    sum += v;
+    sum2 += v * v;
+  }
+  const double mean = sum / mask_n_;
+  const double var = sum2 / mask_n_ - mean * mean;
+  if (var <= 1e-6) return -1.0;
+  const double inv_sd = 1.0 / std::sqrt(var);
+  double acc = 0;
+  for (int m = 0; m < mask_n_; ++m) acc += (sample_[static_cast<std::size_t>(m)] - mean) * inv_sd * bank_[static_cast<std::size_t>(m)];
+  return acc / mask_n_;
+}
+
+// Whether a detected target's square extent lies inside the image: the homography's
+// corners when the perspective refinement ran, else the rotated square.
+bool Detector::corners_inside(const Candidate& cand, double margin_px) const noexcept {
+  if (!cand.has_corners) return extent_inside(cand.center_px, cand.size_px, cand.angle_rad, margin_px);
+  for (const auto& q : cand.corners) {
+    if (q.x() < margin_px || q.y() < margin_px || q.x() > width_ - 1 - margin_px || q.y() > height_ - 1 - margin_px) {
+      return false;
+    }
+  }
+  return true;
 }
 
 // Binarisation threshold of the tile holding full-resolution point (x, y); 0 = none.
@@ -917,8 +965,19 @@ void Detector::evaluate_components(const cv::Mat& grey, const cv::Rect& region, 
       }
       cand = best;
     }
-    if (cand.score < p_.min_score) continue;
-    if (p_.homography_min_px > 0 && cand.size_px >= p_.homography_min_px) refine_homography(grey, cand);
+    if (cand.score < p_.min_score) {
+      // Strongly oblique views (near the image border at low height) are projective
+      // enough that a rigid template fails: fit the homography from the edges anyway and
+      // verify through it.
+      if (cand.score < p_.min_score - 0.2 || cand.size_px < p_.homography_min_px) continue;
+      Candidate alt = cand;
+      if (!refine_homography(grey, alt)) continue;
+      alt.score = correlate_homography(alt);
+      if (alt.score < p_.min_score) continue;
+      cand = alt;
+    } else if (p_.homography_min_px > 0 && cand.size_px >= p_.homography_min_px) {
+      refine_homography(grey, cand);
+    }
     if (n_verified_ < static_cast<int>(verified_.size())) verified_[static_cast<std::size_t>(n_verified_++)] = cand;
   }
 
@@ -1094,7 +1153,9 @@ const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
     if (use_small_ && ratio < p_.thresh_val_px2_per_m * (1 - p_.switch_hysteresis)) use_small_ = false;
     const double ang = best_big >= 0 ? verified_[static_cast<std::size_t>(best_big)].angle_rad
                                      : verified_[static_cast<std::size_t>(best_small)].angle_rad;
-    det_.big_cut_by_border = !extent_inside(c_big_est, s_big_est, ang, p_.border_margin_px);
+    det_.big_cut_by_border = best_big >= 0
+                                 ? !corners_inside(verified_[static_cast<std::size_t>(best_big)], p_.border_margin_px)
+                                 : !extent_inside(c_big_est, s_big_est, ang, p_.border_margin_px);
   }
   last_ratio_ = det_.switch_ratio;
   int chosen = -1;

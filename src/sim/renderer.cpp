@@ -102,6 +102,7 @@ Renderer::Renderer(const geometry::CameraModel& camera, const geometry::Mount& m
   }
   linear_.create(H_, W_, CV_32FC1);
   blurred_.create(H_, W_, CV_32FC1);
+  psf_.create(H_, W_, CV_32FC1);
   noise_.create(H_, W_, CV_32FC1);
   // Smallest printed feature of the target: the white margin of the small target is 0.12
   // of its side, its arrow's shaft 0.25; 0.1 · small side is a safe lower bound.
@@ -514,6 +515,10 @@ void Renderer::apply_sensor(const FrameParams& frame, cv::Mat& out) {
     cv::filter2D(linear_, blurred_, CV_32F, kernel_, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
     src = &blurred_;
   }
+  if (options_.psf_sigma_px > 0.0) {
+    cv::GaussianBlur(*src, psf_, cv::Size(0, 0), options_.psf_sigma_px, options_.psf_sigma_px, cv::BORDER_REPLICATE);
+    src = &psf_;
+  }
   out.create(H_, W_, CV_8UC1);
   const bool noisy = options_.read_noise_dn > 0.0 || options_.shot_noise_dn > 0.0;
   if (noisy) {
@@ -542,7 +547,6 @@ void Renderer::render(const FrameParams& frame, cv::Mat& out) {
   g.R_nc = R_nb * mount_.camera_to_body();
   g.cam_ned = frame.pose.uav_from_target_ned_m + R_nb * mount_.lever_arm_b_m;
   g.cam_height_m = -g.cam_ned.z();
-  g.target_supersample = 0;
   activate_objects(g);
   stats_ = RenderStats{};
   for (const auto& a : active_)

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 namespace tvp::config {
 namespace {
@@ -69,6 +70,7 @@ TEST(Config, ShippedFileLoadsAndMatchesTheDefaults) {
   TVP_SAME(track_motion_gain);
   TVP_SAME(track_min_dec_px);
   TVP_SAME(max_track_decimate);
+  TVP_SAME(track_size_tolerance);
   TVP_SAME(grow_factor);
   TVP_SAME(thresh_val_px2_per_m);
   TVP_SAME(switch_hysteresis);
@@ -217,6 +219,8 @@ TEST(Config, CalibrationFileIsRelativeToTheConfigFile) {
   EXPECT_DOUBLE_EQ(c.detector.fx_px, 500.0);
 
   std::ofstream(dir / "bad.toml") << "[camera]\ncalibration_file = \"missing.yaml\"\n";
+  // OpenCV logs the failed open itself; the test only wants our message.
+  const auto level = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   try {
     (void)load_file((dir / "bad.toml").string());
     FAIL() << "no error";
@@ -225,6 +229,7 @@ TEST(Config, CalibrationFileIsRelativeToTheConfigFile) {
     EXPECT_NE(msg.find("bad.toml:2: [camera] calibration_file: "), std::string::npos) << msg;
     EXPECT_NE(msg.find("missing.yaml"), std::string::npos) << msg;
   }
+  cv::utils::logging::setLogLevel(level);
   std::filesystem::remove_all(dir);
 }
 

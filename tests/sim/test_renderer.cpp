@@ -226,6 +226,21 @@ TEST(Renderer, MotionBlurSmearsWithoutMovingTheCentroid) {
     return dir_x * dir_x * mu20 + 2 * dir_x * dir_y * mu11 + dir_y * dir_y * mu02;
   };
   EXPECT_GT(spread(mb), spread(ms) + 1.0);
+  // The lens PSF adds σ² to the spread in every direction and keeps the centroid.
+  RenderOptions o = exact_options();
+  o.psf_sigma_px = 1.5;
+  Renderer soft(cam, geometry::Mount{}, disk_scene(0.3), o);
+  cv::Mat psf;
+  soft.render({p, 1.0, Eigen::Vector2d::Zero(), 0}, psf);
+  EXPECT_LT((centroid8(sharp) - centroid8(psf)).norm(), 0.05);
+  const auto above_black = [](const cv::Mat& m) {
+    cv::Mat f;
+    m.convertTo(f, CV_32F, 1.0, -4.0);
+    return cv::moments(f);
+  };
+  const cv::Moments a = above_black(sharp), b = above_black(psf);
+  EXPECT_NEAR(b.mu20 / b.m00 - a.mu20 / a.m00, 1.5 * 1.5, 0.1);
+  EXPECT_NEAR(b.mu02 / b.m00 - a.mu02 / a.m00, 1.5 * 1.5, 0.1);
 }
 
 TEST(Renderer, ImageMotionOfAPureYawIsARotationAboutTheCentre) {
@@ -274,6 +289,22 @@ TEST(Renderer, ThreadsGiveTheSameImage) {
   r2.render({p, 1.1, Eigen::Vector2d(1.5, 0.5), 7}, b);
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
   EXPECT_EQ(r1.stats().samples, r2.stats().samples);
+}
+
+TEST(Renderer, HorizonInViewRendersSkyAboveIt) {
+  // Pitched up 60° at 20 m: with a 70° × 40° field the upper part of the image sees the sky.
+  const auto cam = geometry::CameraModel::from_fov(160, 90, 70.0 * kDeg);
+  Scene s = make_default_scene(target::TargetSpec{}, 0.0, SceneOptions{});
+  RenderOptions o = exact_options();
+  Renderer r(cam, geometry::Mount{}, s, o);
+  Pose p;
+  p.uav_from_target_ned_m = {0, 0, -20};
+  p.attitude.pitch_rad = 75.0 * kDeg;  // camera axis 15° below the horizon
+  cv::Mat out;
+  r.render({p, 1.0, Eigen::Vector2d::Zero(), 0}, out);
+  // Image up = body forward: the top row looks above the horizon, the bottom row at the ground.
+  EXPECT_NEAR(r.linear().at<float>(0, 80), static_cast<float>(s.sky_albedo), 1e-6);
+  EXPECT_LT(r.linear().at<float>(89, 80), 0.8f);
 }
 
 TEST(Scene, TextureHasItsContrastAndIsBandLimited) {

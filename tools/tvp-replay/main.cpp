@@ -118,6 +118,11 @@ Inputs open_inputs(const Options& o) {
     in.out_dir = o.out.empty() ? (rec.parent_path() / (rec.stem().string() + ".replay")).string() : o.out;
   }
   if (in.frames.empty()) throw std::runtime_error(in.video + ": no frames");
+  std::error_code ec;
+  if (fs::is_directory(rec) && fs::exists(in.out_dir) && fs::equivalent(in.out_dir, rec, ec)) {
+    throw std::runtime_error(in.out_dir + ": is the recording itself; its fixes.csv (what the daemon sent) would be "
+                             "overwritten — give another --out");
+  }
   in.cfg = tvp::config::load_file(config_path, overrides);
   if (!o.reference.empty()) in.truth = tvp::recording::read_truth_csv(o.reference);
   return in;
@@ -175,6 +180,13 @@ class StagedOutputs {
   }
   void commit() {
     fs::create_directories(dir_);
+    // Outputs of an earlier run that this one does not produce (plots without a
+    // reference) must not survive next to the new ones.
+    for (const char* name : {"fixes.csv", "summary.json", "summary.txt", "north_east.png", "error_histogram.png",
+                             "error_vs_height.png"}) {
+      std::error_code ec;
+      fs::remove(fs::path(dir_) / name, ec);
+    }
     for (const auto& e : fs::directory_iterator(tmp_)) fs::rename(e.path(), fs::path(dir_) / e.path().filename());
     for (const auto& [tmp, final_path] : extra_) fs::rename(tmp, final_path);
     extra_.clear();

@@ -51,6 +51,7 @@ struct Args {
   int threads = 1;
   double sensor_noise_dn = 1.0;
   double exposure_ms = 4.0;
+  double psf_px = 0.0;
   bool no_gain_changes = false;
   bool no_distractors = false;
   bool shadow_on_target = false;
@@ -173,6 +174,7 @@ int run(const Args& a) {
   ro.read_noise_dn = a.sensor_noise_dn;
   ro.shot_noise_dn = a.sensor_noise_dn > 0 ? 0.05 : 0.0;
   ro.max_supersample = a.max_supersample;
+  ro.psf_sigma_px = a.psf_px;
   sim::Renderer renderer(camera, mount, sim::make_default_scene(cfg.target, heading_rad, so), ro);
 
   sim::TimingSpec timing;
@@ -275,6 +277,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", a.threads, "render threads")->capture_default_str();
   app.add_option("--sensor-noise-dn", a.sensor_noise_dn, "read noise σ, DN (0 = noise-free images)")->capture_default_str();
   app.add_option("--exposure-ms", a.exposure_ms, "exposure time for the motion blur, ms")->capture_default_str();
+  app.add_option("--psf-px", a.psf_px, "lens blur, Gaussian σ in px (0 = sharp)")->capture_default_str();
   app.add_option("--max-supersample", a.max_supersample, "largest per-axis supersampling on the target")->capture_default_str();
   app.add_flag("--no-gain-changes", a.no_gain_changes, "keep exposure and gain constant");
   app.add_flag("--no-distractors", a.no_distractors, "plain ground: no lines, rectangles, helipad, tree shadows");

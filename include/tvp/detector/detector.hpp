@@ -195,6 +195,10 @@ class Detector {
     Eigen::Vector2d center_px;
     double size_px = 0, angle_rad = 0, score = 0, white = 0, black = 0;
     bool nest_visible = false;  ///< bright nested square seen at the centre
+    bool has_corners = false;   ///< corners (and homography) from the perspective refinement
+    /// Unit pattern (side units, y up) → image pixels, when has_corners.
+    Eigen::Matrix3d homography = Eigen::Matrix3d::Identity();
+    Eigen::Vector2d corners[4];  ///< the extent's corners in the image (homography)
   };
   /// Verified candidates of the last frame (before classification).
   int verified_count() const noexcept { return n_verified_; }
@@ -221,8 +225,10 @@ class Detector {
   bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
   bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;
   void correlate(Candidate& cand, bool local_levels) noexcept;
+  double correlate_homography(const Candidate& cand) noexcept;
   double threshold_at(double x, double y) const noexcept;
   bool extent_inside(const Eigen::Vector2d& c, double s, double angle, double margin_px) const noexcept;
+  bool corners_inside(const Candidate& cand, double margin_px) const noexcept;
   double sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept;
 
   const cv::Mat* frame_ = nullptr;  // frame of the current detect() call

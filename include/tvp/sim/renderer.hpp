@@ -9,7 +9,7 @@
 //
 // Sensor model applied afterwards, in this order: vignetting, motion blur (a line kernel
 // along the image motion during the exposure, centred so it does not move the centroid),
-// gain, read + shot noise, 8-bit quantisation with clipping.
+// the lens PSF (optional Gaussian), gain, read + shot noise, 8-bit quantisation with clipping.
 
 #include <array>
 #include <cstdint>
@@ -46,6 +46,8 @@ struct RenderOptions {
   double shot_noise_dn = 0.05;
   /// Relative brightness loss at the image corners (1 − vignetting · ρ², ρ = 1 at a corner).
   double vignetting = 0.2;
+  /// Optics' point-spread function, Gaussian σ in pixels (0 = perfectly sharp lens).
+  double psf_sigma_px = 0.0;
   /// Rows are split into this many bands rendered in parallel (1 = no threads).
   int threads = 1;
 };
@@ -73,8 +75,9 @@ struct RenderStats {
 class Renderer {
  public:
   /// Precomputes each pixel's undistorted ray (centres and corners) once: they do not
-  /// change between frames. Allocates every buffer here; render() does not allocate
-  /// (except thread start-up when threads > 1).
+  /// change between frames. Allocates every image buffer here; the per-pixel work of
+  /// render() does not allocate (thread start-up with threads > 1 and OpenCV's blur filters
+  /// may use small temporary buffers).
   Renderer(const geometry::CameraModel& camera, const geometry::Mount& mount, Scene scene,
            const RenderOptions& options);
 
@@ -117,7 +120,6 @@ class Renderer {
     Eigen::Matrix3d R_nc;
     Eigen::Vector3d cam_ned;
     double cam_height_m;
-    int target_supersample;
   };
 
   void build_objects();
@@ -153,6 +155,7 @@ class Renderer {
   cv::Mat vignette_;   // CV_32FC1
   cv::Mat linear_;     // CV_32FC1
   cv::Mat blurred_;    // CV_32FC1
+  cv::Mat psf_;        // CV_32FC1
   cv::Mat noise_;      // CV_32FC1
   cv::Mat kernel_;     // CV_32FC1, motion blur
   RenderStats stats_;
