@@ -891,7 +891,11 @@ void Detector::evaluate_components(const cv::Mat& grey, const cv::Rect& region, 
     const double s_est = ((std::max(bw, bh) + 1) * dec + dec) * kBboxToSide;
     if (s_est < 0.7 * p_.min_size_px || s_est > 1.3 * p_.max_size_px) continue;
     if (s_est < s_lo || s_est > s_hi) continue;
-    if (static_cast<double>(std::max(bw, bh) + 1) > p_.max_aspect * (std::min(bw, bh) + 1)) continue;
+    // Shape tests only where the decimated blob has a shape: a 10–15 px arrow erodes to a
+    // sliver of a few decimated pixels.
+    if (std::max(bw, bh) >= 6 && static_cast<double>(std::max(bw, bh) + 1) > p_.max_aspect * (std::min(bw, bh) + 1)) {
+      continue;
+    }
     if (static_cast<double>(c.depth) < p_.min_depth_dn * static_cast<double>(c.area)) continue;
     if (c.area >= 12) {
       const double fill = static_cast<double>(c.area) / (static_cast<double>(bw) * bh);
@@ -960,6 +964,17 @@ void Detector::evaluate_components(const cv::Mat& grey, const cv::Rect& region, 
           Candidate alt = cand;
           alt.size_px = s_try;
           correlate(alt, local);
+          if (alt.score > best.score) best = alt;
+        }
+      }
+      // Below ~16 px a blurred white margin never reaches the white level (the small
+      // target nested in the big arrow is bordered by black), which shrinks the mass-based
+      // size: try larger sizes too.
+      if (s_ref < 16.0) {
+        for (const double f : {1.15, 1.3}) {
+          Candidate alt = cand;
+          alt.size_px = f * s_ref;
+          correlate(alt, false);
           if (alt.score > best.score) best = alt;
         }
       }

@@ -250,11 +250,16 @@ std::vector<std::int64_t> frame_times_ns(const TimingSpec& timing, double durati
   const auto n = static_cast<std::int64_t>(std::floor(duration_s * timing.fps + 1e-9));
   const double period_ns = 1e9 / timing.fps;
   const double jitter_ns = timing.frame_jitter_ms * 1e6;
-  std::vector<std::int64_t> t(static_cast<std::size_t>(std::max<std::int64_t>(n, 0)));
+  std::vector<std::int64_t> t;
+  t.reserve(static_cast<std::size_t>(std::max<std::int64_t>(n, 0)));
   for (std::int64_t k = 0; k < n; ++k) {
     const double j = std::clamp(rng.normal(), -3.0, 3.0) * jitter_ns;
-    t[k] = timing.t0_ns + static_cast<std::int64_t>(std::llround((k + 0.5) * period_ns + j));
-    if (k > 0 && t[k] <= t[k - 1]) t[k] = t[k - 1] + 1;  // only if jitter ≥ period/6
+    // Draw only when drops are asked for, so flights without them keep their timing.
+    const bool dropped = timing.frame_drop_probability > 0.0 && rng.uniform() < timing.frame_drop_probability;
+    if (dropped) continue;
+    std::int64_t tk = timing.t0_ns + static_cast<std::int64_t>(std::llround((k + 0.5) * period_ns + j));
+    if (!t.empty() && tk <= t.back()) tk = t.back() + 1;  // only if jitter ≥ period/6
+    t.push_back(tk);
   }
   return t;
 }
@@ -284,17 +289,25 @@ recording::TelemetryLog make_telemetry(const Trajectory& trajectory, const Timin
   const double att_phase_ns = rng.uniform(0.0, att_period_ns), baro_phase_ns = rng.uniform(0.0, baro_period_ns);
 
   recording::TelemetryLog log;
+  const auto latency_ns = static_cast<std::int64_t>(std::llround(timing.telemetry_latency_ms * 1e6));
+  const auto in_gap = [&](double ts) {
+    for (const auto& g : timing.attitude_gaps)
+      if (ts >= g.start_s && ts < g.start_s + g.duration_s) return true;
+    return false;
+  };
   for (std::int64_t k = 0;; ++k) {
     const std::int64_t t = begin + static_cast<std::int64_t>(std::llround(att_phase_ns + k * att_period_ns));
     if (t > end) break;
+    // t is the instant described; the sample is stamped latency later.
     const double ts = to_s(t);
+    if (in_gap(ts)) continue;
     const Pose p = trajectory.pose(ts);
     double e[3] = {0.0, 0.0, 0.0};
     if (noise.enabled)
       for (int a = 0; a < 3; ++a)
         e[a] = bias[a] + noise.attitude_wander_deg * kDeg * wander[a].value(ts) +
                rng.uniform(-1.0, 1.0) * noise.attitude_white_deg * kDeg;
-    log.attitude.push_back({t, p.attitude.roll_rad + e[0], p.attitude.pitch_rad + e[1],
+    log.attitude.push_back({t + latency_ns, p.attitude.roll_rad + e[0], p.attitude.pitch_rad + e[1],
                             geometry::wrap_pi(p.attitude.yaw_rad + e[2])});
   }
   for (std::int64_t k = 0;; ++k) {
@@ -307,7 +320,7 @@ recording::TelemetryLog make_telemetry(const Trajectory& trajectory, const Timin
       const double w = noise.baro_white_fraction;
       e = baro_error_bound_m(noise, h) * ((1.0 - w) * baro_slow.value(ts) + w * rng.uniform(-1.0, 1.0));
     }
-    log.height.push_back({t, h + e});
+    log.height.push_back({t + latency_ns, h + e});
   }
   return log;
 }

@@ -395,15 +395,13 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
         pix_cand[n++] = a.object;
         // The target's interior has the pattern's edges; a shadow needs samples only when
         // its penumbra is sharp at this pixel's scale (a soft ramp is linear in a pixel).
-        bool on_edge;
+        bool on_edge = d >= -reach;
         if (o.type == Object::Type::target) {
-          inside_target = d < -reach;
-          on_edge = !inside_target || !target_uniform_in_pixel(g, u, v, p, fp_max);
+          inside_target = !on_edge;
+          on_edge = on_edge || !target_uniform_in_pixel(g, u, v, p, fp_max);
+        } else if (o.type == Object::Type::shadow) {
+          on_edge = on_edge && o.penumbra_m < 2.0 * fp_max;
         }
-        else if (o.type == Object::Type::shadow)
-          on_edge = d >= -reach && o.penumbra_m < 2.0 * fp_max;
-        else
-          on_edge = d >= -reach;
         if (on_edge) ss = std::max(ss, a.supersample);
       }
       const double ground =
@@ -422,14 +420,18 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
         const double x01 = corner_xy_[cd], y01 = corner_xy_[cd + 1], x11 = corner_xy_[cd + 2], y11 = corner_xy_[cd + 3];
         double sum = 0.0;
         const double inv = 1.0 / ss;
+        // ss² samples on an "n-rooks" lattice: sample (i, j) at ((i + (j + ½)/ss)/ss,
+        // (j + (i + ½)/ss)/ss). Every sample has its own column and row out of ss², so an
+        // edge near an image axis is resolved in steps of 1/ss² of a pixel instead of the
+        // 1/ss a square grid gives; the pattern is point-symmetric about the pixel centre.
         for (int jb = 0; jb < ss; ++jb) {
-          const double b = (jb + 0.5) * inv;
-          // Bilinear in the corner rays: exact up to the second derivative of the
-          // undistortion map over half a pixel (< 1e-3 px for usable lenses, tested).
-          const double xl = x00 + b * (x01 - x00), xr = x10 + b * (x11 - x10);
-          const double yl = y00 + b * (y01 - y00), yr = y10 + b * (y11 - y10);
           for (int ia = 0; ia < ss; ++ia) {
-            const double a = (ia + 0.5) * inv;
+            const double a = (ia + (jb + 0.5) * inv) * inv;
+            const double b = (jb + (ia + 0.5) * inv) * inv;
+            // Bilinear in the corner rays: exact up to the second derivative of the
+            // undistortion map over half a pixel (< 1e-3 px for usable lenses, tested).
+            const double xl = x00 + b * (x01 - x00), xr = x10 + b * (x11 - x10);
+            const double yl = y00 + b * (y01 - y00), yr = y10 + b * (y11 - y10);
             const Eigen::Vector3d rs = R * Eigen::Vector3d(xl + a * (xr - xl), yl + a * (yr - yl), 1.0);
             if (!(rs.z() > kHorizonRayZ)) {
               sum += sky;

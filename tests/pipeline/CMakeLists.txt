@@ -3,7 +3,7 @@ tvp_add_test(test_pipeline_units
   DEPS tvp::pipeline)
 if(TARGET tvp::sim AND TARGET tvp::config)
   tvp_add_test(test_pipeline
-    SOURCES test_pipeline.cpp
+    SOURCES test_pipeline.cpp alloc_counter.cpp
     DEPS tvp::pipeline tvp::sim)
   if(TVP_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_pipeline.cpp)
     add_executable(bench_pipeline bench_pipeline.cpp)

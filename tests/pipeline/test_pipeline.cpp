@@ -3,10 +3,7 @@
 // step limit of the smoother.
 #include "tvp/pipeline/pipeline.hpp"
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -15,17 +12,8 @@
 #include "tvp/sim/renderer.hpp"
 #include "tvp/sim/scene.hpp"
 
-// Counts heap allocations so that the steady-state per-frame path can be shown to make none.
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+// Heap allocations so far (alloc_counter.cpp replaces the global operator new).
+long tvp_test_allocation_count() noexcept;
 
 namespace tvp::pipeline {
 namespace {
@@ -115,11 +103,11 @@ TEST(Pipeline, SteadyStateFramesDoNotAllocate) {
   for (const auto& a : fl.telemetry.attitude) pipe.push(a);
   for (const auto& h : fl.telemetry.height) pipe.push(h);
   (void)pipe.process(frames[0], fl.frames_ns[0]);  // first frame: full search, lock
-  const long before = g_allocations.load();
+  const long before = tvp_test_allocation_count();
   ASSERT_GT(before, 0);  // the counter works: construction allocates
   int valid = 0;
   for (std::size_t i = 1; i < frames.size(); ++i) valid += pipe.process(frames[i], fl.frames_ns[i]).fix.valid ? 1 : 0;
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(tvp_test_allocation_count() - before, 0);
   EXPECT_GT(valid, static_cast<int>(frames.size()) - 3);
 }
 

@@ -75,6 +75,40 @@ TEST(Flight, TelemetryStreamsHaveTheirRatesAndAreNotSynchronisedWithFrames) {
   EXPECT_NE(phase(log.attitude.front().t_ns, 10'000'000), phase(log.height.front().t_ns, 10'000'000));
 }
 
+TEST(Flight, LatencyGapsAndDroppedFrames) {
+  ScenarioSpec spec;
+  spec.duration_s = 4.0;
+  const auto traj = make_trajectory(spec, camera());
+  TimingSpec timing;
+  TelemetryNoise none;
+  none.enabled = false;
+  const auto base = make_telemetry(*traj, timing, none, timing.t0_ns, timing.t0_ns + 4'000'000'000LL, 2);
+  timing.telemetry_latency_ms = 25.0;
+  timing.attitude_gaps = {{1.0, 0.3}};
+  const auto late = make_telemetry(*traj, timing, none, timing.t0_ns, timing.t0_ns + 4'000'000'000LL, 2);
+  // Same samples, stamped 25 ms late; the baro stream keeps all its samples.
+  ASSERT_EQ(late.height.size(), base.height.size());
+  EXPECT_EQ(late.height[3].t_ns - base.height[3].t_ns, 25'000'000);
+  EXPECT_DOUBLE_EQ(late.height[3].height_m, base.height[3].height_m);
+  // 0.3 s without attitude: 15 samples fewer and one 0.3 s hole.
+  EXPECT_EQ(base.attitude.size() - late.attitude.size(), 15u);
+  std::int64_t max_gap = 0;
+  for (std::size_t k = 1; k < late.attitude.size(); ++k)
+    max_gap = std::max(max_gap, late.attitude[k].t_ns - late.attitude[k - 1].t_ns);
+  EXPECT_NEAR(max_gap * 1e-9, 0.32, 0.001);
+
+  TimingSpec drops;
+  drops.frame_drop_probability = 0.1;
+  const auto all = frame_times_ns(TimingSpec{}, 20.0, 9);
+  const auto some = frame_times_ns(drops, 20.0, 9);
+  EXPECT_EQ(all.size(), 600u);
+  EXPECT_GT(some.size(), 600u * 0.85);
+  EXPECT_LT(some.size(), 600u * 0.95);
+  std::int64_t longest = 0;
+  for (std::size_t k = 1; k < some.size(); ++k) longest = std::max(longest, some[k] - some[k - 1]);
+  EXPECT_GT(longest, 60'000'000);  // at least one slot skipped
+}
+
 TEST(Flight, NoNoiseModelGivesExactTelemetry) {
   ScenarioSpec spec;
   spec.duration_s = 2.0;

@@ -127,6 +127,48 @@ TEST(Renderer, DiskCentroidMatchesAnalyticProjectionAtTiltedPosesWithDistortion)
   }
 }
 
+TEST(Renderer, TenPixelTargetFollowsSubPixelMotion) {
+  // The printed target at ~10 px: its darkness-weighted centroid must follow a 0.1 px
+  // motion of its projection, the property the detector's sub-pixel accuracy rests on.
+  const auto cam = distorted_camera(320, 240);
+  const auto mount = tilted_mount();
+  Scene s;
+  s.ground.contrast = 0.0;
+  s.ground.mean_albedo = 0.85;  // ground as white as the paper: only the arrow has weight
+  s.target.kind = TargetPlacement::Kind::pattern;
+  s.target.heading_rad = 0.7;
+  Renderer r(cam, mount, s, exact_options());
+  const double fx = cam.intrinsics().fx_px;
+  Pose p;
+  p.attitude = {4.0 * kDeg, -6.0 * kDeg, 20.0 * kDeg};
+  p.uav_from_target_ned_m = {1.0, -2.0, -fx * s.target.spec.big_size_m / 10.0};
+  const auto dark_centroid = [&](const Pose& q) {
+    cv::Mat out;
+    r.render({q, 1.0, Eigen::Vector2d::Zero(), 0}, out);
+    cv::Mat w;
+    cv::subtract(cv::Scalar(0.85), r.linear(), w);
+    return image_centroid(w);
+  };
+  const auto proj = [&](const Pose& q) {
+    return *geometry::project_ground_point(cam, mount, q.attitude, q.uav_from_target_ned_m, Eigen::Vector3d::Zero());
+  };
+  const double m_per_px = -p.uav_from_target_ned_m.z() / fx;
+  const Eigen::Vector2d c0 = dark_centroid(p);
+  for (const Eigen::Vector2d& step_px : {Eigen::Vector2d(0.1, 0.0), Eigen::Vector2d(0.0, 0.1), Eigen::Vector2d(0.23, -0.17)}) {
+    Pose q = p;
+    // Moving the UAV north moves the ground down the image at yaw ≈ 0; the exact image
+    // motion comes from the projection, the step only needs to be sub-pixel.
+    q.uav_from_target_ned_m.x() += step_px.y() * m_per_px;
+    q.uav_from_target_ned_m.y() -= step_px.x() * m_per_px;
+    const Eigen::Vector2d expected = proj(q) - proj(p);
+    const Eigen::Vector2d got = dark_centroid(q) - c0;
+    EXPECT_GT(expected.norm(), 0.05);
+    EXPECT_LT((got - expected).norm(), 0.01) << "expected " << expected.transpose() << " got " << got.transpose();
+  }
+  // And it sits on the projected centre up to the perspective offset of a 10 px target.
+  EXPECT_LT((c0 - proj(p)).norm(), 0.1);
+}
+
 TEST(Renderer, InterpolatedRaysMatchUndistortion) {
   const auto cam = distorted_camera(320, 240);
   Renderer r(cam, geometry::Mount{}, disk_scene(0.5), exact_options());
@@ -218,14 +260,20 @@ TEST(Renderer, MotionBlurSmearsWithoutMovingTheCentroid) {
     return image_centroid(f);
   };
   EXPECT_LT((centroid8(sharp) - centroid8(blurred)).norm(), 0.05);
-  // Smeared along (6, −2.5): the blurred disk is wider along the motion.
-  cv::Moments ms = cv::moments(sharp), mb = cv::moments(blurred);
+  const auto above_black = [](const cv::Mat& m) {
+    cv::Mat f;
+    m.convertTo(f, CV_32F, 1.0, -4.0);
+    return cv::moments(f);
+  };
+  // Smeared along (6, −2.5): the blurred disk is wider along the motion, by the variance
+  // of a uniform motion of length L (L²/12 = 3.5 px²).
+  const cv::Moments ms = above_black(sharp), mb = above_black(blurred);
   const double dir_x = 6.0 / std::hypot(6.0, 2.5), dir_y = -2.5 / std::hypot(6.0, 2.5);
   const auto spread = [&](const cv::Moments& m) {
     const double mu20 = m.mu20 / m.m00, mu02 = m.mu02 / m.m00, mu11 = m.mu11 / m.m00;
     return dir_x * dir_x * mu20 + 2 * dir_x * dir_y * mu11 + dir_y * dir_y * mu02;
   };
-  EXPECT_GT(spread(mb), spread(ms) + 1.0);
+  EXPECT_NEAR(spread(mb) - spread(ms), (6.0 * 6.0 + 2.5 * 2.5) / 12.0, 0.3);
   // The lens PSF adds σ² to the spread in every direction and keeps the centroid.
   RenderOptions o = exact_options();
   o.psf_sigma_px = 1.5;
@@ -233,11 +281,6 @@ TEST(Renderer, MotionBlurSmearsWithoutMovingTheCentroid) {
   cv::Mat psf;
   soft.render({p, 1.0, Eigen::Vector2d::Zero(), 0}, psf);
   EXPECT_LT((centroid8(sharp) - centroid8(psf)).norm(), 0.05);
-  const auto above_black = [](const cv::Mat& m) {
-    cv::Mat f;
-    m.convertTo(f, CV_32F, 1.0, -4.0);
-    return cv::moments(f);
-  };
   const cv::Moments a = above_black(sharp), b = above_black(psf);
   EXPECT_NEAR(b.mu20 / b.m00 - a.mu20 / a.m00, 1.5 * 1.5, 0.1);
   EXPECT_NEAR(b.mu02 / b.m00 - a.mu02 / a.m00, 1.5 * 1.5, 0.1);

@@ -52,6 +52,9 @@ struct Args {
   double sensor_noise_dn = 1.0;
   double exposure_ms = 4.0;
   double psf_px = 0.0;
+  double telemetry_latency_ms = 0.0;
+  std::vector<std::string> attitude_gaps;
+  double drop_frames = 0.0;
   bool no_gain_changes = false;
   bool no_distractors = false;
   bool shadow_on_target = false;
@@ -180,6 +183,17 @@ int run(const Args& a) {
   sim::TimingSpec timing;
   timing.fps = a.fps;
   timing.exposure_ms = a.exposure_ms;
+  timing.telemetry_latency_ms = a.telemetry_latency_ms;
+  timing.frame_drop_probability = a.drop_frames;
+  for (const auto& g : a.attitude_gaps) {
+    const auto comma = g.find(',');
+    const auto start = recording::parse_double(g.substr(0, comma));
+    const auto len = comma == std::string::npos ? std::nullopt : recording::parse_double(g.substr(comma + 1));
+    if (!start || !len || *len <= 0.0)
+      throw std::runtime_error("--attitude-gap " + g + ": expected START_S,DURATION_S (e.g. 3.5,0.2)");
+    timing.attitude_gaps.push_back({*start, *len});
+  }
+  if (!(a.drop_frames >= 0.0 && a.drop_frames < 1.0)) throw std::runtime_error("--drop-frames must be in [0, 1)");
   const std::vector<std::int64_t> t_ns = sim::frame_times_ns(timing, duration_s, a.seed);
   if (t_ns.empty()) throw std::runtime_error("--duration-s gives no frames at this --fps");
   sim::TelemetryNoise noise;
@@ -277,6 +291,11 @@ int main(int argc, char** argv) {
   app.add_option("--threads", a.threads, "render threads")->capture_default_str();
   app.add_option("--sensor-noise-dn", a.sensor_noise_dn, "read noise σ, DN (0 = noise-free images)")->capture_default_str();
   app.add_option("--exposure-ms", a.exposure_ms, "exposure time for the motion blur, ms")->capture_default_str();
+  app.add_option("--telemetry-latency-ms", a.telemetry_latency_ms,
+                 "telemetry stamped this much after the instant it describes, ms")
+      ->capture_default_str();
+  app.add_option("--attitude-gap", a.attitude_gaps, "START_S,DURATION_S: no attitude samples then (repeatable)");
+  app.add_option("--drop-frames", a.drop_frames, "probability that a frame is lost")->capture_default_str();
   app.add_option("--psf-px", a.psf_px, "lens blur, Gaussian σ in px (0 = sharp)")->capture_default_str();
   app.add_option("--max-supersample", a.max_supersample, "largest per-axis supersampling on the target")->capture_default_str();
   app.add_flag("--no-gain-changes", a.no_gain_changes, "keep exposure and gain constant");

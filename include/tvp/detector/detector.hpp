@@ -1,8 +1,9 @@
 #pragma once
 // Target detector (paper §3.2): binarise → segment → normalised correlation against a
 // rotated template bank, with search modes (§3.2.4–3.2.5) and big/small switching (eq. 6).
-// Pure library: OpenCV core only (cv::Mat as the frame container). All buffers are
-// allocated in the constructor; detect() does not touch the heap.
+// Pure library: OpenCV core (cv::Mat as the frame container; imgproc only to blur the
+// templates in the constructor) and Eigen. All buffers are allocated in the constructor;
+// detect() does not touch the heap. Not thread-safe: one Detector per camera thread.
 // Design rationale and measured figures: src/detector/README.md.
 
 #include <array>
@@ -19,7 +20,7 @@ namespace tvp::detector {
 
 /// How the binarisation threshold is chosen (eq. 1, "from the surroundings").
 enum class ThresholdMode : std::uint8_t {
-  /// Per-tile threshold = midpoint of the darkest and brightest value in the smallest
+  /// Per-tile threshold = min + threshold_fraction·(max − min) over the smallest
   /// neighbourhood (of reach_tiles) whose contrast reaches min_contrast_dn. Follows
   /// shadows and gain changes; uniform areas far from any edge are "not dark".
   adaptive = 0,

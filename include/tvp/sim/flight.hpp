@@ -71,9 +71,21 @@ struct TimingSpec {
   double baro_hz = 20.0;
   /// Telemetry starts this long before the first frame and ends this long after the last.
   double telemetry_margin_s = 0.5;
+  /// The flight controller's samples arrive stamped this much later than the instant they
+  /// describe (a transport/mapping delay the pipeline's [telemetry] latency_ms must undo).
+  double telemetry_latency_ms = 0.0;
+  /// Intervals of flight time [start_s, start_s + duration_s) with no attitude samples (a
+  /// serial link dropout), for testing the telemetry-gap handling.
+  struct Gap {
+    double start_s, duration_s;
+  };
+  std::vector<Gap> attitude_gaps;
+  /// Probability that a frame is lost (the camera drops it; frames.csv skips its slot).
+  double frame_drop_probability = 0.0;
 };
 
-/// Exposure midpoints of floor(duration·fps) frames, strictly increasing.
+/// Exposure midpoints of the floor(duration·fps) frame slots that are not dropped, strictly
+/// increasing.
 std::vector<std::int64_t> frame_times_ns(const TimingSpec& timing, double duration_s, std::uint64_t seed);
 
 /// The paper's flight-controller errors (§4 tables 1–5: attitude ±0.2°, barometer ±10 m at

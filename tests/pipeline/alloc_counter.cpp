@@ -1,0 +1,20 @@
+// Counts heap allocations of the test binary, so that the steady-state per-frame path can
+// be shown to make none. In its own translation unit: the replaced operators must not be
+// inlined into callers (GCC then misreads new/free pairs as mismatched).
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+long tvp_test_allocation_count() noexcept { return g_allocations.load(std::memory_order_relaxed); }
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
