@@ -6,10 +6,10 @@ set(TVP_STAGES
   detector    # binarise → segment → normalised correlation; search modes
   sim         # synthetic flight renderer with exact truth (used by tools and tests)
   recording   # recording directories and CSV files (conventions.md)
-  config      # TOML configuration with file/line/key errors
-  pipeline    # telemetry buffer, per-frame fix, smoothing
   link        # MAVLink 2 and NMEA 0183 encoders/parsers (pure)
   output      # per-fix FC output streams (NMEA epochs, MAVLink frames) at their rates
+  config      # TOML configuration with file/line/key errors
+  pipeline    # telemetry buffer, per-frame fix, smoothing
   serial      # termios serial port (hardware edge)
 )
 foreach(stage IN LISTS TVP_STAGES)

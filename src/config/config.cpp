@@ -1,5 +1,6 @@
 #include "tvp/config/config.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -88,9 +89,12 @@ struct Context {
 /// Reads the keys of one section, remembering which it knows so that the rest are errors.
 class Section {
  public:
-  Section(const Context& ctx, const toml::table* root, std::string name) : ctx_(ctx), name_(std::move(name)) {
-    if (root == nullptr) return;
-    const toml::node* n = root->get(name_);
+  /// parent: the table holding this section; key: its name there; name: as shown in
+  /// messages ("outputs.nmea" for a nested table).
+  Section(const Context& ctx, const toml::table* parent, std::string name, std::string_view key = {})
+      : ctx_(ctx), name_(std::move(name)) {
+    if (parent == nullptr) return;
+    const toml::node* n = parent->get(key.empty() ? std::string_view(name_) : key);
     if (n == nullptr) return;
     tbl_ = n->as_table();
     if (tbl_ == nullptr) {
@@ -175,6 +179,12 @@ class Section {
 
   const toml::node* node(const char* key) const { return find(key); }
 
+  /// A nested section ([name.key]); it is a known key of this one.
+  Section sub(const char* key) {
+    known_.emplace_back(key);
+    return Section(ctx_, tbl_, name_ + "." + key, key);
+  }
+
   [[noreturn]] void fail(std::string_view key, const toml::node* n, const std::string& what) const {
     throw ConfigError(ctx_.where(name_, key, n) + what);
   }
@@ -203,7 +213,11 @@ class Section {
 };
 
 const std::vector<std::string> kSections = {"camera",    "mount",  "target",    "survey",      "detector",
-                                            "telemetry", "height", "smoothing", "uncertainty"};
+                                            "telemetry", "height", "smoothing", "uncertainty", "outputs"};
+/// Every section a `--set` may name, nested ones included.
+const std::vector<std::string> kSetSections = {"camera",    "mount",       "target",  "survey",
+                                               "detector",  "telemetry",   "height",  "smoothing",
+                                               "uncertainty", "outputs", "outputs.nmea", "outputs.mavlink"};
 
 void read_camera(const Context& ctx, const toml::table& root, CameraConfig& c) {
   Section s(ctx, &root, "camera");
@@ -374,23 +388,116 @@ void read_detector(const Context& ctx, const toml::table& root, const geometry::
   d.fx_px = camera.fx_px;
 }
 
+/// A MAVLink message rate, Hz; a stream is sent once per fix at most, so the camera's frame
+/// rate caps it in practice.
+Range rate_range() { return Range{0.0, 100.0, true, false}; }
+
+std::uint8_t mavlink_id(Section& s, const char* key, std::uint8_t def) {
+  return static_cast<std::uint8_t>(s.integer(key, def, 1, 255));
+}
+
+void read_outputs(const Context& ctx, const toml::table& root, output::OutputsConfig& o) {
+  Section s(ctx, &root, "outputs");
+  Section n = s.sub("nmea");
+  o.nmea = n.boolean("enabled", o.nmea);
+  link::NmeaConfig& nc = o.nmea_config;
+  nc.talker = n.string("talker", nc.talker);
+  const bool talker_ok = nc.talker.size() == 2 && std::all_of(nc.talker.begin(), nc.talker.end(),
+                                                               [](char ch) { return ch >= 'A' && ch <= 'Z'; });
+  if (!talker_ok) n.fail("talker", n.node("talker"), "expected two capital letters (GP, GN), got \"" + nc.talker + "\"");
+  nc.rate_hz = n.number("rate_hz", nc.rate_hz, between(1.0, 20.0));
+  nc.gga = n.boolean("gga", nc.gga);
+  nc.rmc = n.boolean("rmc", nc.rmc);
+  nc.vtg = n.boolean("vtg", nc.vtg);
+  nc.gsa = n.boolean("gsa", nc.gsa);
+  nc.gst = n.boolean("gst", nc.gst);
+  nc.hdt = n.boolean("hdt", nc.hdt);
+  nc.satellites = n.integer("satellites", nc.satellites, 0, 99);
+  nc.fix_quality = n.integer("fix_quality", nc.fix_quality, 1, 8);
+  nc.geoid_separation_m = n.number("geoid_separation_m", nc.geoid_separation_m, between(-200.0, 200.0));
+  nc.uere_m = n.number("uere_m", nc.uere_m, above(0.0));
+  nc.velocity.tau_s = n.number("velocity_tau_s", nc.velocity.tau_s, at_least(0.0));
+  nc.velocity.max_gap_s = n.number("velocity_max_gap_s", nc.velocity.max_gap_s, above(0.0));
+  n.finish();
+  try {
+    link::validate(nc);
+  } catch (const std::invalid_argument& e) {
+    n.fail("", nullptr, e.what());
+  }
+
+  Section m = s.sub("mavlink");
+  o.mavlink = m.boolean("enabled", o.mavlink);
+  link::MavlinkConfig& mc = o.mavlink_config;
+  mc.system_id = mavlink_id(m, "system_id", mc.system_id);
+  mc.component_id = mavlink_id(m, "component_id", mc.component_id);
+  mc.fc_system_id = mavlink_id(m, "fc_system_id", mc.fc_system_id);
+  mc.fc_component_id = mavlink_id(m, "fc_component_id", mc.fc_component_id);
+  mc.heartbeat = m.boolean("heartbeat", mc.heartbeat);
+  mc.heartbeat_rate_hz = m.number("heartbeat_rate_hz", mc.heartbeat_rate_hz, rate_range());
+  mc.gps_input = m.boolean("gps_input", mc.gps_input);
+  mc.gps_input_rate_hz = m.number("gps_input_rate_hz", mc.gps_input_rate_hz, rate_range());
+  mc.vision_position = m.boolean("vision_position", mc.vision_position);
+  mc.vision_position_rate_hz = m.number("vision_position_rate_hz", mc.vision_position_rate_hz, rate_range());
+  mc.landing_target = m.boolean("landing_target", mc.landing_target);
+  mc.landing_target_rate_hz = m.number("landing_target_rate_hz", mc.landing_target_rate_hz, rate_range());
+  const std::string lt = m.string("landing_target_mode",
+                                  mc.landing_target_mode == link::LandingTargetMode::px4_local_ned ? "px4_local_ned"
+                                                                                                   : "ardupilot_body_frd",
+                                  {"ardupilot_body_frd", "px4_local_ned"});
+  mc.landing_target_mode =
+      lt == "px4_local_ned" ? link::LandingTargetMode::px4_local_ned : link::LandingTargetMode::ardupilot_body_frd;
+  mc.gps_id = static_cast<std::uint8_t>(m.integer("gps_id", mc.gps_id, 0, 255));
+  mc.satellites = m.integer("satellites", mc.satellites, 0, 255);
+  mc.geoid_separation_m = m.number("geoid_separation_m", mc.geoid_separation_m, between(-200.0, 200.0));
+  mc.uere_m = m.number("uere_m", mc.uere_m, above(0.0));
+  mc.gps_leap_seconds = m.integer("gps_leap_seconds", mc.gps_leap_seconds, 0, 100);
+  mc.send_velocity = m.boolean("send_velocity", mc.send_velocity);
+  mc.velocity.tau_s = m.number("velocity_tau_s", mc.velocity.tau_s, at_least(0.0));
+  mc.velocity.max_gap_s = m.number("velocity_max_gap_s", mc.velocity.max_gap_s, above(0.0));
+  mc.unmeasured_angle_variance_rad2 =
+      m.number("unmeasured_angle_variance_rad2", mc.unmeasured_angle_variance_rad2, above(0.0));
+  constexpr double kNsPerMs = 1e6;
+  mc.time_sync.max_rtt_ns = static_cast<std::int64_t>(
+      m.number("timesync_max_rtt_ms", static_cast<double>(mc.time_sync.max_rtt_ns) / kNsPerMs, above(0.0)) * kNsPerMs);
+  mc.time_sync.reset_threshold_ns = static_cast<std::int64_t>(
+      m.number("timesync_reset_threshold_ms", static_cast<double>(mc.time_sync.reset_threshold_ns) / kNsPerMs,
+               above(0.0)) *
+      kNsPerMs);
+  mc.time_sync.reset_after_samples =
+      m.integer("timesync_reset_after_samples", mc.time_sync.reset_after_samples, 1, 1000);
+  mc.time_sync.one_way_window_ns = static_cast<std::int64_t>(
+      m.number("timesync_window_ms", static_cast<double>(mc.time_sync.one_way_window_ns) / kNsPerMs, above(0.0)) *
+      kNsPerMs);
+  m.finish();
+  try {
+    link::validate(mc);
+  } catch (const std::invalid_argument& e) {
+    m.fail("", nullptr, e.what());
+  }
+  s.finish();
+}
+
 void apply_overrides(Context& ctx, toml::table& root, const std::vector<Override>& overrides) {
   for (const Override& o : overrides) {
     const std::string text = o.section + "." + o.key + "=" + o.value;
     bool known_section = false;
-    for (const auto& s : kSections) known_section = known_section || s == o.section;
+    for (const auto& s : kSetSections) known_section = known_section || s == o.section;
     if (!known_section) {
       std::string list;
-      for (const auto& s : kSections) list += (list.empty() ? "" : ", ") + s;
+      for (const auto& s : kSetSections) list += (list.empty() ? "" : ", ") + s;
       throw ConfigError("--set " + text + ": unknown section [" + o.section + "] (known: " + list + ")");
     }
-    toml::node* sec = root.get(o.section);
-    if (sec == nullptr) {
-      root.insert_or_assign(o.section, toml::table{});
-      sec = root.get(o.section);
+    // Walk (and create) the tables of a dotted section name.
+    toml::table* tbl = &root;
+    std::string_view rest = o.section;
+    while (!rest.empty()) {
+      const auto dot = rest.find('.');
+      const std::string part(rest.substr(0, dot));
+      rest = dot == std::string_view::npos ? std::string_view{} : rest.substr(dot + 1);
+      if (tbl->get(part) == nullptr) tbl->insert_or_assign(part, toml::table{});
+      tbl = tbl->get(part)->as_table();
+      if (tbl == nullptr) throw ConfigError("--set " + text + ": [" + o.section + "] is not a table in " + ctx.name);
     }
-    toml::table* tbl = sec->as_table();
-    if (tbl == nullptr) throw ConfigError("--set " + text + ": [" + o.section + "] is not a table in " + ctx.name);
     // The value is TOML; a bare word that is not TOML (yaw_source=vision) is a string.
     toml::table parsed;
     try {
@@ -429,6 +536,7 @@ Config from_table(Context& ctx, toml::table& root, const std::vector<Override>& 
   read_height(ctx, root, cfg.height);
   read_smoothing(ctx, root, cfg.smoothing);
   read_uncertainty(ctx, root, cfg.uncertainty);
+  read_outputs(ctx, root, cfg.outputs);
   return cfg;
 }
 
@@ -450,7 +558,8 @@ Config parse_text(const std::string& text, const std::string& name, const std::s
 
 Override Override::parse(const std::string& text) {
   const auto eq = text.find('=');
-  const auto dot = text.find('.');
+  // The key is after the last dot before '=' (sections may be nested: outputs.nmea.rate_hz).
+  const auto dot = eq == std::string::npos ? std::string::npos : text.rfind('.', eq);
   if (eq == std::string::npos || dot == std::string::npos || dot > eq || dot == 0 || dot + 1 == eq) {
     throw ConfigError("--set " + text + ": expected section.key=value (e.g. smoothing.step_h_m=0.2)");
   }
@@ -509,6 +618,10 @@ geometry::GeodeticPoint to_survey_point(const Config& cfg) {
 }
 
 double survey_heading_rad(const Config& cfg) { return geometry::wrap_pi(cfg.survey.heading_deg * kDegToRad); }
+
+link::GeoPoint to_origin(const Config& cfg) {
+  return link::GeoPoint{cfg.survey.lat_deg, cfg.survey.lon_deg, cfg.survey.alt_m};
+}
 
 geometry::ErrorSources to_error_sources(const Config& cfg) {
   geometry::ErrorSources e;

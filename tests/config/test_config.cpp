@@ -91,7 +91,7 @@ TEST(Config, ShippedFileDocumentsEveryKey) {
     return ss.str();
   }();
   for (const char* section : {"camera", "mount", "target", "survey", "detector", "telemetry", "height", "smoothing",
-                              "uncertainty"}) {
+                              "uncertainty", "outputs.nmea", "outputs.mavlink"}) {
     const std::string e = error_of(std::string("[") + section + "]\nzz_not_a_key = 1\n");
     const auto open = e.find("(known keys: ");
     ASSERT_NE(open, std::string::npos) << e;
@@ -106,6 +106,43 @@ TEST(Config, ShippedFileDocumentsEveryKey) {
       EXPECT_NE(body.find("\n" + k + " = "), std::string::npos) << "[" << section << "] " << k << " not in tvpd.toml";
     }
   }
+}
+
+TEST(Config, OutputsSectionsMapOntoTheLinkSettings) {
+  const Config shipped = load_file(TVP_SOURCE_DIR "/config/tvpd.toml");
+  const output::OutputsConfig d;
+  EXPECT_EQ(shipped.outputs.nmea, d.nmea);
+  EXPECT_EQ(shipped.outputs.nmea_config.talker, d.nmea_config.talker);
+  EXPECT_DOUBLE_EQ(shipped.outputs.nmea_config.rate_hz, d.nmea_config.rate_hz);
+  EXPECT_EQ(shipped.outputs.mavlink_config.component_id, d.mavlink_config.component_id);
+  EXPECT_EQ(shipped.outputs.mavlink_config.landing_target_mode, d.mavlink_config.landing_target_mode);
+  EXPECT_EQ(shipped.outputs.mavlink_config.time_sync.max_rtt_ns, d.mavlink_config.time_sync.max_rtt_ns);
+
+  const Config c = load_string(
+      "[outputs.nmea]\nenabled = false\ntalker = \"GN\"\nrate_hz = 10\n"
+      "[outputs.mavlink]\nvision_position = true\nlanding_target_mode = \"px4_local_ned\"\ntimesync_max_rtt_ms = 20\n",
+      "t.toml", "", {Override::parse("outputs.mavlink.gps_input_rate_hz=2"), Override::parse("outputs.nmea.gst=false")});
+  EXPECT_FALSE(c.outputs.nmea);
+  EXPECT_EQ(c.outputs.nmea_config.talker, "GN");
+  EXPECT_DOUBLE_EQ(c.outputs.nmea_config.rate_hz, 10.0);
+  EXPECT_FALSE(c.outputs.nmea_config.gst);
+  EXPECT_TRUE(c.outputs.mavlink_config.vision_position);
+  EXPECT_EQ(c.outputs.mavlink_config.landing_target_mode, link::LandingTargetMode::px4_local_ned);
+  EXPECT_EQ(c.outputs.mavlink_config.time_sync.max_rtt_ns, 20'000'000);
+  EXPECT_DOUBLE_EQ(c.outputs.mavlink_config.gps_input_rate_hz, 2.0);
+}
+
+TEST(Config, OutputsErrorsNameTheNestedSection) {
+  EXPECT_EQ(error_of("[outputs.nmea]\nrate_hz = 50\n"),
+            "t.toml:2: [outputs.nmea] rate_hz: expected a number in [1, 20], got 50");
+  EXPECT_EQ(error_of("[outputs.nmea]\ntalker = \"gp\"\n"),
+            "t.toml:2: [outputs.nmea] talker: expected two capital letters (GP, GN), got \"gp\"");
+  EXPECT_NE(error_of("[outputs.mavlink]\nlanding_target_mode = \"px4\"\n")
+                .find("t.toml:2: [outputs.mavlink] landing_target_mode: expected one of"),
+            std::string::npos);
+  EXPECT_NE(error_of("[outputs.serial]\nbaud = 1\n").find("[outputs] serial: unknown key"), std::string::npos);
+  EXPECT_NE(error_of("", {Override::parse("outputs.nmea.rate=5")}).find("--set outputs.nmea.rate=5: [outputs.nmea] rate: unknown key"),
+            std::string::npos);
 }
 
 TEST(Config, EmptyFileGivesDefaults) {

@@ -22,6 +22,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tvp/link/mavlink.hpp"
+#include "tvp/link/nmea.hpp"
 #include "tvp/recording/files.hpp"
 #include "tvp/recording/frames.hpp"
 
@@ -179,6 +181,44 @@ TEST(ReplayE2E, TargetLeavesTheImage) {
     EXPECT_LE(frames, 3);
   }
   EXPECT_EQ(v["valid_fixes_target_invisible_beyond_hold"].get<int>(), 0);
+
+  // The serial streams the daemon would have sent: NMEA at 5 Hz, MAVLink HEARTBEAT at 1 Hz
+  // and GPS_INPUT at 5 Hz (the [outputs] defaults), every byte intact, and "no fix" in GGA
+  // about as often as the fixes were invalid.
+  const double duration_s = 12.0;
+  const int frames = s["frames"].get<int>();
+  const double invalid_fraction = 1.0 - s["valid_fixes"].get<double>() / frames;
+  struct Gga : tvp::link::NmeaReader::Sink {
+    int fix = 0, no_fix = 0;
+    void on_sentence(const tvp::link::NmeaSentence& sentence) override {
+      if (auto g = tvp::link::parse_gga(sentence)) (g->quality > 0 ? fix : no_fix) += 1;
+    }
+  } gga;
+  tvp::link::NmeaReader nmea;
+  const std::string nmea_bytes = slurp(kDir / "leave.out" / "nmea.txt");
+  nmea.feed(reinterpret_cast<const std::uint8_t*>(nmea_bytes.data()), nmea_bytes.size(), gga);
+  EXPECT_EQ(nmea.stats().checksum_errors, 0u);
+  EXPECT_EQ(nmea.stats().garbage_bytes, 0u);
+  EXPECT_NEAR(gga.fix + gga.no_fix, 5.0 * duration_s, 2.0);
+  EXPECT_GT(gga.no_fix, 0);
+  EXPECT_NEAR(static_cast<double>(gga.no_fix) / (gga.fix + gga.no_fix), invalid_fraction, 0.1);
+
+  struct Frames : tvp::link::MavlinkSink {
+    int heartbeats = 0, gps_inputs = 0;
+    void on_frame(std::uint32_t msgid, std::uint8_t, std::uint8_t) override {
+      heartbeats += msgid == 0 ? 1 : 0;
+      gps_inputs += msgid == 232 ? 1 : 0;  // GPS_INPUT
+    }
+  } mav;
+  tvp::link::MavlinkConfig ours_as_peer;  // accept frames from tvp's own ids
+  ours_as_peer.fc_component_id = ours_as_peer.component_id;
+  tvp::link::MavlinkReader reader(ours_as_peer);
+  const std::string mav_bytes = slurp(kDir / "leave.out" / "mavlink.bin");
+  reader.feed(std::span(reinterpret_cast<const std::uint8_t*>(mav_bytes.data()), mav_bytes.size()), 0, mav);
+  EXPECT_EQ(reader.stats().crc_errors, 0u);
+  EXPECT_EQ(reader.stats().garbage_bytes, 0u);
+  EXPECT_NEAR(mav.heartbeats, 1.0 * duration_s, 1.0);
+  EXPECT_NEAR(mav.gps_inputs, 5.0 * duration_s, 2.0);
 }
 
 TEST(ReplayE2E, SixtySecondsWithoutTargetGiveNoValidFix) {

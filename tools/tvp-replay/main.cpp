@@ -1,5 +1,6 @@
 // tvp-replay: runs the daemon's pipeline over a recording, faster than real time, and
-// reports fixes, a summary, accuracy against a reference and plots.
+// reports fixes, a summary, accuracy against a reference and plots, and writes the serial
+// byte streams the daemon would have sent to the flight controller (nmea.txt, mavlink.bin).
 //
 //   tvp-replay RECORDING [--config FILE] [--set section.key=value …] [--out DIR]
 //              [--reference FILE] [--video-out FILE] [--realtime] [--quiet]
@@ -33,6 +34,7 @@
 #include "annotate.hpp"
 #include "report.hpp"
 #include "tvp/config/config.hpp"
+#include "tvp/output/fix_outputs.hpp"
 #include "tvp/pipeline/evaluation.hpp"
 #include "tvp/pipeline/pipeline.hpp"
 #include "tvp/recording/files.hpp"
@@ -183,7 +185,7 @@ class StagedOutputs {
     // Outputs of an earlier run that this one does not produce (plots without a
     // reference) must not survive next to the new ones.
     for (const char* name : {"fixes.csv", "summary.json", "summary.txt", "north_east.png", "error_histogram.png",
-                             "error_vs_height.png"}) {
+                             "error_vs_height.png", "nmea.txt", "mavlink.bin"}) {
       std::error_code ec;
       fs::remove(fs::path(dir_) / name, ec);
     }
@@ -197,6 +199,25 @@ class StagedOutputs {
   std::string dir_;
   fs::path tmp_;
   std::vector<std::pair<fs::path, fs::path>> extra_;
+};
+
+/// The serial byte stream the daemon would have written to one port, as a file.
+class FileSink final : public tvp::output::ByteSink {
+ public:
+  explicit FileSink(const std::string& path) : path_(path), out_(path, std::ios::binary) {
+    if (!out_) throw std::runtime_error(path + ": cannot create");
+  }
+  void write(std::span<const std::uint8_t> bytes) override {
+    out_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  }
+  void close() {
+    out_.close();
+    if (!out_) throw std::runtime_error(path_ + ": write failed");
+  }
+
+ private:
+  std::string path_;
+  std::ofstream out_;
 };
 
 class Progress {
@@ -279,6 +300,14 @@ int run(const Options& o) {
   StagedOutputs out(in.out_dir);
   tvp::recording::FixesCsvWriter fixes_csv(out.staged("fixes.csv"));
 
+  // The bytes the daemon would send to the flight controller ([outputs]). A replay has no
+  // FC clock or local position: NMEA time fields are empty (marked invalid) as in the
+  // daemon before SYSTEM_TIME arrives, and PX4-mode LANDING_TARGET is not sent.
+  tvp::output::FixOutputs fc_outputs(cfg.outputs, tvp::config::to_origin(cfg));
+  std::optional<FileSink> nmea_sink, mavlink_sink;
+  if (cfg.outputs.nmea) nmea_sink.emplace(out.staged("nmea.txt"));
+  if (cfg.outputs.mavlink) mavlink_sink.emplace(out.staged("mavlink.bin"));
+
   std::optional<tvp::replay::Annotator> annotator;
   if (!o.video_out.empty()) annotator.emplace(out.staged_external(o.video_out), cfg, pipe.camera());
 
@@ -318,6 +347,9 @@ int run(const Options& o) {
     const tvp::pipeline::FrameResult& r = pipe.process(grey, t);
     fixes_csv.write(r.fix);
     fixes.push_back(r.fix);
+    const tvp::AttitudeSample att_at_fix{t, r.attitude.roll_rad, r.attitude.pitch_rad, r.attitude.yaw_rad};
+    fc_outputs.on_fix(r.fix, att_at_fix, std::nullopt, std::nullopt, nmea_sink ? &*nmea_sink : nullptr,
+                      mavlink_sink ? &*mavlink_sink : nullptr);
     tvp::replay::FrameFacts f;
     f.detected = r.detection->found;
     f.mode = r.detection->mode;
@@ -339,6 +371,8 @@ int run(const Options& o) {
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   fixes_csv.close();
+  if (nmea_sink) nmea_sink->close();
+  if (mavlink_sink) mavlink_sink->close();
   if (annotator) annotator->close();
 
   std::optional<tvp::pipeline::Evaluation> eval;
@@ -368,6 +402,8 @@ int run(const Options& o) {
   if (!o.quiet) {
     std::cout << table;
     std::cout << "outputs       " << out.dir() << "/ fixes.csv summary.json summary.txt";
+    if (cfg.outputs.nmea) std::cout << " nmea.txt";
+    if (cfg.outputs.mavlink) std::cout << " mavlink.bin";
     for (const auto& p : plots) std::cout << " " << p;
     std::cout << "\n";
     if (!o.video_out.empty()) std::cout << "annotated     " << o.video_out << "\n";

@@ -17,6 +17,7 @@
 #include "tvp/geometry/camera.hpp"
 #include "tvp/geometry/geodesy.hpp"
 #include "tvp/geometry/uncertainty.hpp"
+#include "tvp/output/fix_outputs.hpp"
 #include "tvp/target/target.hpp"
 
 namespace tvp::config {
@@ -123,10 +124,13 @@ struct Config {
   HeightConfig height;
   SmoothingConfig smoothing;
   UncertaintyConfig uncertainty;
+  /// [outputs], [outputs.nmea], [outputs.mavlink]: what the flight controller is sent.
+  output::OutputsConfig outputs;
 };
 
 /// One `--set section.key=value` override; value is parsed as a TOML value
-/// (numbers, true/false, "quoted strings"; a bare word is taken as a string).
+/// (numbers, true/false, "quoted strings"; a bare word is taken as a string). The section
+/// may be nested: `--set outputs.nmea.rate_hz=10` is section "outputs.nmea", key "rate_hz".
 struct Override {
   std::string section;
   std::string key;
@@ -149,5 +153,7 @@ geometry::Mount to_mount(const Config& cfg);
 geometry::GeodeticPoint to_survey_point(const Config& cfg);
 double survey_heading_rad(const Config& cfg);
 geometry::ErrorSources to_error_sources(const Config& cfg);
+/// The FC's global origin for VISION_POSITION_ESTIMATE: the survey point.
+link::GeoPoint to_origin(const Config& cfg);
 
 }  // namespace tvp::config
