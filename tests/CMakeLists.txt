@@ -10,6 +10,14 @@ function(tvp_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
+# Counts the binary's heap allocations (replaces global operator new); for the tests that
+# prove a per-frame path allocation-free. An object library, so the replacement is always
+# linked in, and its own translation unit, so that GCC does not inline the replaced
+# operators into callers and misread new/free pairs as mismatched.
+add_library(tvp_test_alloc_counter OBJECT common/alloc_counter.cpp)
+target_include_directories(tvp_test_alloc_counter INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+tvp_target_warnings(tvp_test_alloc_counter)
+
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS test_dirs)
   if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)

@@ -10,7 +10,8 @@ cd "$(dirname "$0")/.."
 
 tools/install-deps.sh
 cmake --preset release
-cmake --build --preset release
+# Only the two programs the demo runs (the tests are the other command's business).
+cmake --build --preset release --target tvp-sim tvp-replay
 
 bin=build/release/tools
 rec=build/demo/landing
@@ -38,4 +39,5 @@ fi
 echo
 echo "plots:    $out/north_east.png $out/error_histogram.png $out/error_vs_height.png"
 echo "fixes:    $out/fixes.csv   summary: $out/summary.json ($out/summary.txt)"
+echo "serial:   $out/nmea.txt (GPS port) $out/mavlink.bin (telemetry port): the bytes the FC would receive"
 echo "video:    $out/annotated.avi"

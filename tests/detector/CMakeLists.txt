@@ -33,4 +33,4 @@ if(TARGET tvp::sim)
   set_tests_properties(eval_detector_fast PROPERTIES LABELS "slow;eval" TIMEOUT 180)
 endif()
 
-tvp_add_test(test_detector_alloc SOURCES test_detector_alloc.cpp DEPS tvp::detector opencv_imgproc)
+tvp_add_test(test_detector_alloc SOURCES test_detector_alloc.cpp DEPS tvp::detector opencv_imgproc tvp_test_alloc_counter)

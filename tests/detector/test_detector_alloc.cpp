@@ -1,40 +1,21 @@
 // detect() must not touch the heap in steady state (full-frame search, tracking, growing
-// after a loss, re-acquisition). Global operator new is replaced in this test binary only
-// and counts allocations while armed.
+// after a loss, re-acquisition). Global operator new is replaced in this test binary
+// (tests/common/alloc_counter.cpp) and counts every allocation.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "synth.hpp"
 #include "tvp/detector/detector.hpp"
 
 namespace {
-std::atomic<bool> g_armed{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-
-namespace {
 TEST(DetectorAlloc, CounterSeesAllocations) {
-  g_allocs = 0;
-  g_armed = true;
+  const long before = tvp_test_allocation_count();
   auto* v = new std::vector<int>(1000);
-  g_armed = false;
+  const long after = tvp_test_allocation_count();
   delete v;
-  EXPECT_GE(g_allocs.load(), 2);
+  EXPECT_GE(after - before, 2);
 }
 
 TEST(DetectorAlloc, DetectDoesNotAllocate) {
@@ -60,8 +41,7 @@ TEST(DetectorAlloc, DetectDoesNotAllocate) {
     p.threshold_mode = mode;
     p.fx_px = 500;
     tvp::detector::Detector det(spec, p, w, h);
-    g_allocs = 0;
-    g_armed = true;
+    const long before = tvp_test_allocation_count();
     int found = 0;
     for (int i = 0; i < 3; ++i) found += det.detect(with, 4.0).found;        // full, tracking
     found += det.detect(shadowed, 4.0).found;
@@ -70,8 +50,7 @@ TEST(DetectorAlloc, DetectDoesNotAllocate) {
     found += det.detect(big, 1.2).found;                                   // border fallback
     det.reset();
     found += det.detect(with, 0.0).found;
-    g_armed = false;
-    EXPECT_EQ(g_allocs.load(), 0) << "threshold mode " << static_cast<int>(mode);
+    EXPECT_EQ(tvp_test_allocation_count() - before, 0) << "threshold mode " << static_cast<int>(mode);
     EXPECT_GE(found, 5);
   }
 }

@@ -8,12 +8,12 @@
 
 #include <gtest/gtest.h>
 
+#include "alloc_counter.hpp"
 #include "tvp/sim/flight.hpp"
 #include "tvp/sim/renderer.hpp"
 #include "tvp/sim/scene.hpp"
 
 // Heap allocations so far (alloc_counter.cpp replaces the global operator new).
-long tvp_test_allocation_count() noexcept;
 
 namespace tvp::pipeline {
 namespace {
