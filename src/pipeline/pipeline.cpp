@@ -173,7 +173,10 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       f.status = FixStatus::ok;
       f.uav_ned_m = s.ned_m;
       // While the step limit holds the output back, the distance still to go is an error.
-      const double lag_h_m = (s.ned_m.head<2>() - r.raw.uav_ned_m.head<2>()).norm() / std::numbers::sqrt2;
+      // It is a bias in one known direction, not noise spread over two axes: it enters the
+      // per-axis σ whole, so that |error| stays within ~σ_h even when a fast flight makes
+      // the output lag by metres (σ_h then tells the FC how far behind the fix is).
+      const double lag_h_m = (s.ned_m.head<2>() - r.raw.uav_ned_m.head<2>()).norm();
       const double lag_v_m = std::abs(s.ned_m.z() - r.raw.uav_ned_m.z());
       f.sigma_h_m = std::hypot(r.raw.sigma_h_m, lag_h_m);
       f.sigma_v_m = std::hypot(r.raw.sigma_v_m, lag_v_m);
