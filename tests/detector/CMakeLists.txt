@@ -20,6 +20,15 @@ if(TVP_BUILD_BENCHMARKS)
   endif()
 endif()
 
+# Instruction count of one detect() under callgrind (valgrind's header; not a test).
+find_path(TVP_CALLGRIND_INCLUDE valgrind/callgrind.h)
+if(TVP_CALLGRIND_INCLUDE)
+  add_executable(callgrind_detect callgrind_detect.cpp)
+  target_include_directories(callgrind_detect SYSTEM PRIVATE ${TVP_CALLGRIND_INCLUDE})
+  target_link_libraries(callgrind_detect PRIVATE tvp::detector opencv_imgproc)
+  tvp_target_warnings(callgrind_detect)
+endif()
+
 # Evaluation of the bars on frames from the project's renderer (tvp::sim). The CTest
 # variant is small; the full run is in src/detector/README.md.
 if(TARGET tvp::sim)

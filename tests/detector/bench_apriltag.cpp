@@ -7,7 +7,8 @@
 //
 //   bench_apriltag [--frames=N] [--benchmark_filter=...]
 // Counters: det_rate = fraction of frames where the target was found within
-// max(3 px, 0.1·size) of the truth; ms per frame is Google Benchmark's time.
+// max(3 px, 0.1·size) of the truth (rate_10_20 etc.: the same per apparent size, px);
+// ms per frame is Google Benchmark's time.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -154,19 +155,39 @@ void make_frames() {
   }
 }
 
+// Detection rate per apparent size (px): [10,20), [20,50), [50,600].
+struct SizeBins {
+  long n[3] = {0, 0, 0}, ok[3] = {0, 0, 0};
+  void add(double size_px, bool hit) {
+    const int b = size_px < 20 ? 0 : size_px < 50 ? 1 : 2;
+    ++n[b];
+    ok[b] += hit;
+  }
+  void report(benchmark::State& state) const {
+    const char* names[3] = {"rate_10_20", "rate_20_50", "rate_50_600"};
+    for (int b = 0; b < 3; ++b) {
+      if (n[b] > 0) state.counters[names[b]] = static_cast<double>(ok[b]) / static_cast<double>(n[b]);
+    }
+  }
+};
+
 void BM_Tvp(benchmark::State& state) {
   make_frames();
   tvp::detector::Detector det(tvp::target::TargetSpec{}, tvp::detector::DetectorParams{}, kW, kH);
   std::size_t i = 0;
   long n = 0, ok = 0;
+  SizeBins bins;
   for (auto _ : state) {
     const Frame& f = frames()[i++ % frames().size()];
     det.reset();
     const auto& d = det.detect(f.ours, -1.0);
     ++n;
-    ok += d.found && (d.center_px - f.center_px).norm() < std::max(3.0, 0.1 * f.size_px);
+    const bool hit = d.found && (d.center_px - f.center_px).norm() < std::max(3.0, 0.1 * f.size_px);
+    ok += hit;
+    bins.add(f.size_px, hit);
   }
   state.counters["det_rate"] = static_cast<double>(ok) / static_cast<double>(n);
+  bins.report(state);
 }
 
 void BM_AprilTag(benchmark::State& state) {
@@ -178,6 +199,7 @@ void BM_AprilTag(benchmark::State& state) {
   td->nthreads = 1;
   std::size_t i = 0;
   long n = 0, ok = 0;
+  SizeBins bins;
   for (auto _ : state) {
     const Frame& f = frames()[i++ % frames().size()];
     image_u8_t im{f.tag.cols, f.tag.rows, static_cast<int32_t>(f.tag.step), const_cast<uint8_t*>(f.tag.data)};
@@ -193,8 +215,10 @@ void BM_AprilTag(benchmark::State& state) {
     apriltag_detections_destroy(dets);
     ++n;
     ok += hit;
+    bins.add(f.size_px, hit);
   }
   state.counters["det_rate"] = static_cast<double>(ok) / static_cast<double>(n);
+  bins.report(state);
   apriltag_detector_destroy(td);
   tag36h11_destroy(tf);
 }

@@ -10,9 +10,14 @@
 #include "tvp/detector/detector.hpp"
 
 namespace {
+// The counted operators live in another translation unit, so GCC may elide a new-expression
+// whose result does not escape (allowed since C++14): publish the pointer.
+std::vector<int>* volatile g_escape = nullptr;
+
 TEST(DetectorAlloc, CounterSeesAllocations) {
   const long before = tvp_test_allocation_count();
   auto* v = new std::vector<int>(1000);
+  g_escape = v;
   const long after = tvp_test_allocation_count();
   delete v;
   EXPECT_GE(after - before, 2);
