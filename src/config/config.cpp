@@ -331,7 +331,7 @@ void read_uncertainty(const Context& ctx, const toml::table& root, UncertaintyCo
   u.baro_floor_m = s.number("baro_floor_m", u.baro_floor_m, at_least(0.0));
   u.baro_fraction = s.number("baro_fraction", u.baro_fraction, at_least(0.0));
   u.size_px = s.number("size_px", u.size_px, at_least(0.0));
-  u.target_angle_deg = s.number("target_angle_deg", u.target_angle_deg, at_least(0.0));
+  u.target_angle_deg_px = s.number("target_angle_deg_px", u.target_angle_deg_px, at_least(0.0));
   s.finish();
 }
 

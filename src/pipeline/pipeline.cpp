@@ -1,5 +1,6 @@
 #include "tvp/pipeline/pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -80,6 +81,9 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   // yaw_source = vision it also replaces the compass in the ray rotation.
   raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.center_px, det.angle_rad, target_heading_rad_);
   raw.yaw_valid = std::isfinite(raw.yaw_rad);
+  raw.sigma_yaw_rad = std::hypot(cfg_.uncertainty.target_angle_deg_px / std::max(det.size_px, 1.0),
+                                 cfg_.uncertainty.mount_deg) *
+                      kDegToRad;
   if (vision_yaw_ && raw.yaw_valid) a.yaw_rad = raw.yaw_rad;
 
   // Height (§1.2): the barometer drifts by metres, the target's apparent size gives a
@@ -112,7 +116,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   }
   geometry::ErrorSources src = sources_;
   src.height_m = sigma_height_m;
-  if (vision_yaw_ && raw.yaw_valid) src.yaw_rad = cfg_.uncertainty.target_angle_deg * kDegToRad;
+  if (vision_yaw_ && raw.yaw_valid) src.yaw_rad = raw.sigma_yaw_rad;
   const auto sigma = geometry::propagate(camera_, mount_, in, src);
   if (!sigma || !loc->uav_from_target_ned_m.allFinite()) {
     raw.status = FixStatus::geometry;
@@ -166,7 +170,6 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
   f.target = det.found ? det.target : TargetKind::none;
   f.mode = det.mode;
   f.score = det.score;
-  f.sigma_yaw_rad = cfg_.uncertainty.target_angle_deg * kDegToRad;
   switch (s.kind) {
     case SmoothedState::Kind::fresh: {
       f.valid = true;
@@ -180,6 +183,9 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       const double lag_v_m = std::abs(s.ned_m.z() - r.raw.uav_ned_m.z());
       f.sigma_h_m = std::hypot(r.raw.sigma_h_m, lag_h_m);
       f.sigma_v_m = std::hypot(r.raw.sigma_v_m, lag_v_m);
+      const double lag_yaw_rad =
+          s.yaw_valid && r.raw.yaw_valid ? std::abs(geometry::wrap_pi(s.yaw_rad - r.raw.yaw_rad)) : 0.0;
+      f.sigma_yaw_rad = std::hypot(r.raw.sigma_yaw_rad, lag_yaw_rad);
       f.height_source = r.raw.height_source;
       // The detector's hint is the measured height, not the step-limited output: in a
       // fast descent the output lags, and a lagging hint would make the detector's size
@@ -189,6 +195,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       last_height_m_ = r.raw.height_m;
       last_sigma_h_m_ = f.sigma_h_m;
       last_sigma_v_m_ = f.sigma_v_m;
+      last_sigma_yaw_rad_ = f.sigma_yaw_rad;
       last_source_ = f.height_source;
       break;
     }
@@ -200,6 +207,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       f.uav_ned_m = s.ned_m;
       f.sigma_h_m = last_sigma_h_m_ + cfg_.smoothing.max_speed_m_s * age_s;
       f.sigma_v_m = last_sigma_v_m_ + cfg_.smoothing.max_speed_m_s * age_s;
+      f.sigma_yaw_rad = last_sigma_yaw_rad_;
       f.height_source = last_source_;
       f.target = TargetKind::none;
       break;
@@ -211,6 +219,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       f.uav_ned_m = r.raw.uav_ned_m;
       f.sigma_h_m = r.raw.sigma_h_m;
       f.sigma_v_m = r.raw.sigma_v_m;
+      f.sigma_yaw_rad = r.raw.sigma_yaw_rad;
       f.height_source = r.raw.height_source;
       break;
     case SmoothedState::Kind::none:

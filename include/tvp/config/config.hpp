@@ -109,8 +109,10 @@ struct UncertaintyConfig {
   double baro_fraction = 0.045;
   /// σ of the detector's apparent size, for the vision height σ = h · σ_size / size.
   double size_px = 1.0;
-  /// σ of the detector's target angle, for the heading.
-  double target_angle_deg = 0.5;
+  /// σ of the detector's target angle times the target's apparent side, deg·px: the
+  /// heading's σ is target_angle_deg_px / size_px (the edges' noise averages out over a
+  /// larger target), combined with mount_deg for the camera's yaw misalignment.
+  double target_angle_deg_px = 12.0;
 };
 
 struct Config {

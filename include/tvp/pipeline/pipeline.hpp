@@ -43,6 +43,7 @@ struct RawMeasurement {
   double height_m = 0.0;
   HeightSource height_source = HeightSource::none;
   double sigma_h_m = 0.0, sigma_v_m = 0.0;
+  double sigma_yaw_rad = 0.0;  ///< of yaw_rad: the target angle's σ and the mount's yaw
 };
 
 struct FrameResult {
@@ -92,7 +93,7 @@ class Pipeline {
   bool have_last_ = false;
   std::int64_t last_t_ns_ = 0;
   double last_height_m_ = 0.0;
-  double last_sigma_h_m_ = 0.0, last_sigma_v_m_ = 0.0;
+  double last_sigma_h_m_ = 0.0, last_sigma_v_m_ = 0.0, last_sigma_yaw_rad_ = 0.0;
   HeightSource last_source_ = HeightSource::none;
 };
 
