@@ -315,14 +315,13 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
     // Pass 1: ground point and footprint of every pixel of the row.
     bool any_sky = !(h > 0.0);
     double fp_row_max = 0.0;
-    for (int u = 0; u < W_ && !any_sky; ++u) {
+    // Ground point and footprint of pixel u; false (footprint −1 = sky) when its ray
+    // does not reach the ground.
+    auto ground_pixel = [&](int u) {
       const std::size_t idx = static_cast<std::size_t>(v) * W_ + u;
       const Eigen::Vector3d r = R * Eigen::Vector3d(centre_xy_[2 * idx], centre_xy_[2 * idx + 1], 1.0);
-      if (!(r.z() > kHorizonRayZ)) {
-        row_fp_tex[u] = -1.0;
-        any_sky = true;
-        continue;
-      }
+      row_fp_tex[u] = -1.0;
+      if (!(r.z() > kHorizonRayZ) || !(h > 0.0)) return false;
       const double t = h / r.z();
       row_p[2 * u] = cam_ne.x() + t * r.x();
       row_p[2 * u + 1] = cam_ne.y() + t * r.y();
@@ -333,23 +332,18 @@ void Renderer::render_rows(const FrameGeometry& g, int v_begin, int v_end, int t
       // geometric mean, the edge test the conservative maximum.
       row_fp_max[u] = h * s * rn / (r.z() * r.z());
       row_fp_tex[u] = h * s * std::sqrt(rn / r.z()) / r.z();
+      return true;
+    };
+    for (int u = 0; u < W_ && !any_sky; ++u) {
+      if (!ground_pixel(u)) {
+        any_sky = true;
+        continue;
+      }
       fp_row_max = std::max(fp_row_max, row_fp_tex[u]);
     }
     if (any_sky) {
       // Horizon in view (extreme tilt): the slow path, every pixel on its own.
-      for (int u = 0; u < W_; ++u) {
-        const std::size_t idx = static_cast<std::size_t>(v) * W_ + u;
-        const Eigen::Vector3d r = R * Eigen::Vector3d(centre_xy_[2 * idx], centre_xy_[2 * idx + 1], 1.0);
-        row_fp_tex[u] = -1.0;
-        if (!(r.z() > kHorizonRayZ) || !(h > 0.0)) continue;
-        const double t = h / r.z();
-        row_p[2 * u] = cam_ne.x() + t * r.x();
-        row_p[2 * u + 1] = cam_ne.y() + t * r.y();
-        const double rn = r.norm();
-        const double s = pixel_size_[idx];
-        row_fp_max[u] = h * s * rn / (r.z() * r.z());
-        row_fp_tex[u] = h * s * std::sqrt(rn / r.z()) / r.z();
-      }
+      for (int u = 0; u < W_; ++u) (void)ground_pixel(u);
     }
     // Pass 2: octaves much longer than a footprint vary slowly along the row; they are
     // evaluated every `step` pixels and interpolated linearly. Wavelengths >= 16 steps
