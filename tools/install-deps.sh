@@ -13,6 +13,7 @@ packages=(
   python3 python3-venv
   gpsd gpsd-clients socat
   clang libclang-rt-14-dev
+  valgrind
 )
 
 missing=()
