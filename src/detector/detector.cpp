@@ -34,6 +34,20 @@ constexpr double kBboxToSide = 1.0 / 0.70;
 constexpr int kSeedWindow = 160;
 // Step of the centroid pass for large targets: about this many samples across the side.
 constexpr double kRefineSamplesAcross = 120.0;
+// Shadow-robust correlation: samples within this fraction of the contrast of neither the
+// black nor the white level are left out (a 50 % shadow puts the white margin at ~0.45 of
+// the contrast, its black arrow stays black) ...
+constexpr double kShadowLevelFraction = 0.3;
+// ... as long as at least this fraction of the mask remains.
+constexpr double kShadowMinKept = 0.6;
+// Smallest side (px) for the shadow-band path, and the centre shift (fraction of the side,
+// plus 0.5 px) between the mass centre and the dark-core centre that signals a band.
+constexpr double kShadowMinSizePx = 24.0;
+constexpr double kShadowCentreShift = 0.015;
+// A first shadow-robust score this far below min_score ends the path (ground blobs;
+// the full frame's time): under a 50 % band the big target scored 0.96–0.98 there on the
+// replayed shadow landing (46–480 px).
+constexpr double kShadowHopeless = 0.1;
 
 double wrap_pi(double a) {
   while (a > kPi) a -= 2 * kPi;
@@ -128,6 +142,7 @@ Detector::Detector(const target::TargetSpec& spec, const DetectorParams& params,
   n_angles_ = static_cast<int>(std::lround(360.0 / p_.angle_step_deg));
   bank_.resize(static_cast<std::size_t>(n_angles_) * static_cast<std::size_t>(mask_n_));
   sample_.resize(static_cast<std::size_t>(mask_n_));
+  keep_.resize(static_cast<std::size_t>(mask_n_));
   scores_.resize(static_cast<std::size_t>(n_angles_));
   cv::Mat raster(n, n, CV_32F);
   constexpr int ss = 4;
@@ -593,21 +608,72 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
   out.size_px = s;
   out.white = white;
   out.black = black;
-  // Nest check: the big target carries the small one's white square at its centre; a
-  // genuine small target is dark there. Meaningful once the nest spans a few pixels.
+  out.nest_visible = nest_visible(grey, c, s, white, black);
+  return true;
+}
+
+// Nest check: the big target carries the small one's white square at its centre; a
+// genuine small target is dark there. Meaningful once the nest spans a few pixels.
+bool Detector::nest_visible(const cv::Mat& grey, const Eigen::Vector2d& c, double s, double white,
+                            double black) const noexcept {
   const double nest = s * spec_.small_size_m / spec_.big_size_m;
-  out.nest_visible = false;
-  if (nest >= 4.0) {
-    double acc = 0;
-    int cnt = 0;
-    for (int a = -2; a <= 2; ++a) {
-      for (int b = -2; b <= 2; ++b) {
-        acc += sample_bilinear(grey, c.x() + 0.18 * nest * b, c.y() + 0.18 * nest * a);
-        ++cnt;
-      }
+  if (nest < 4.0) return false;
+  double acc = 0;
+  int cnt = 0;
+  for (int a = -2; a <= 2; ++a) {
+    for (int b = -2; b <= 2; ++b) {
+      acc += sample_bilinear(grey, c.x() + 0.18 * nest * b, c.y() + 0.18 * nest * a);
+      ++cnt;
     }
-    out.nest_visible = acc / cnt > 0.5 * (white + black);
   }
+  return acc / cnt > 0.5 * (white + black);
+}
+
+// Centre of the clearly dark pixels of the disc: weight clamp((t − I)/(t − black), 0, 1)
+// with t = black + kShadowLevelFraction·(white − black), iterated like refine_candidate. A
+// shadowed white margin (between the levels) carries no weight; the arrow stays dark under
+// a shadow and, saturated, weighs no more there. The threshold erodes a blurred arrow
+// slightly and evenly, so the centre stays on the arrow's axis. Used for marginal
+// candidates only (shadow band, see evaluate_components).
+bool Detector::dark_core_centre(const cv::Mat& grey, Candidate& cand, double& core_size_px) const noexcept {
+  const double t = cand.black + kShadowLevelFraction * (cand.white - cand.black);
+  const double s = cand.size_px;
+  if (!(cand.white - cand.black >= p_.min_target_contrast_dn) || !(s > 0)) return false;
+  Eigen::Vector2d c = cand.center_px;
+  const double inv_ramp = 1.0 / (t - cand.black);
+  const int st = std::max(1, static_cast<int>(s / kRefineSamplesAcross));
+  double m = 0;
+  for (int it = 0; it < p_.refine_iterations; ++it) {
+    const double rd = kDiscRadius * s;
+    if (c.x() - rd < 0 || c.y() - rd < 0 || c.x() + rd > width_ - 1 || c.y() + rd > height_ - 1) return false;
+    double mx = 0, my = 0;
+    m = 0;
+    const int y_lo = static_cast<int>(std::ceil(c.y() - rd)), y_hi = static_cast<int>(std::floor(c.y() + rd));
+    for (int y = y_lo; y <= y_hi; y += st) {
+      const double dy = y - c.y();
+      const double hc = std::sqrt(std::max(0.0, rd * rd - dy * dy));
+      const int x_lo = static_cast<int>(std::ceil(c.x() - hc)), x_hi = static_cast<int>(std::floor(c.x() + hc));
+      const std::uint8_t* row = grey.ptr<std::uint8_t>(y);
+      double rm = 0, rmx = 0;
+      for (int x = x_lo; x <= x_hi; x += st) {
+        // Saturated at black: a shadowed (darker) arrow weighs no more than a lit one.
+        const double wgt = std::min(1.0, (t - row[x]) * inv_ramp);
+        if (wgt <= 0) continue;
+        rm += wgt;
+        rmx += wgt * x;
+      }
+      m += rm;
+      mx += rmx;
+      my += rm * y;
+    }
+    if (!(m > 0)) return false;
+    const Eigen::Vector2d c_new(mx / m, my / m);
+    if ((c_new - cand.center_px).norm() > 0.2 * s) return false;
+    c = c_new;
+  }
+  cand.center_px = c;
+  // Dark area below t (slightly eroded by blur) → a size estimate to try.
+  core_size_px = std::sqrt(m * st * st / target::kDarkAreaFraction);
   return true;
 }
 
@@ -789,8 +855,12 @@ double Detector::threshold_at(double x, double y) const noexcept {
 // the rotated bank (eq. 3–4): coarse pass, then the neighbouring rotations, then a parabola.
 // With local_levels, each sample is first soft-binarised against its tile's threshold,
 // clamp((I − thr)/Δ, −1, 1), Δ = a quarter of the target's contrast: a shadow edge
-// across the target then no longer breaks the normalisation of eq. 2.
-void Detector::correlate(Candidate& cand, bool local_levels) noexcept {
+// across the target then no longer breaks the normalisation of eq. 2. With shadow_robust,
+// samples between the black and white levels are left out and the template is
+// renormalised over the rest (a shadow band across the white margin).
+void Detector::correlate(Candidate& cand, Samples mode) noexcept {
+  const bool local_levels = mode == Samples::local_levels;
+  const bool shadow_robust = mode == Samples::shadow_robust;
   const double s = cand.size_px;
   const int n = p_.template_px;
   const double px = s / n;
@@ -804,6 +874,9 @@ void Detector::correlate(Candidate& cand, bool local_levels) noexcept {
   const double off0 = -0.5 * px + 0.5 * sub;
   const double cx = cand.center_px.x(), cy = cand.center_px.y();
   const double soft_delta = std::max(4.0, 0.25 * (cand.white - cand.black));
+  const double keep_lo = cand.black + kShadowLevelFraction * (cand.white - cand.black);
+  const double keep_hi = cand.white - kShadowLevelFraction * (cand.white - cand.black);
+  int n_keep = 0;
   double sum = 0, sum2 = 0;
   for (int m = 0; m < mask_n_; ++m) {
     const double bx = cx + mask_u_[static_cast<std::size_t>(m)] * s + off0;
@@ -819,22 +892,50 @@ void Detector::correlate(Candidate& cand, bool local_levels) noexcept {
       v = std::clamp((v - t) / soft_delta, -1.0, 1.0);
     }
     sample_[static_cast<std::size_t>(m)] = static_cast<float>(v);
+    if (shadow_robust) {
+      // Neither clearly black nor clearly white: a shadowed white (or a blurred edge,
+      // dropped symmetrically on both sides of it). Left out of eq. 2–4.
+      const bool keep = v <= keep_lo || v >= keep_hi;
+      keep_[static_cast<std::size_t>(m)] = keep ? 1.0f : 0.0f;
+      if (!keep) continue;
+      ++n_keep;
+    }
     sum += v;
     sum2 += v * v;
   }
-  const double mean = sum / mask_n_;
-  const double var = sum2 / mask_n_ - mean * mean;
   cand.score = -1;
+  if (shadow_robust && n_keep < kShadowMinKept * mask_n_) return;
+  const double n_used = shadow_robust ? static_cast<double>(n_keep) : static_cast<double>(mask_n_);
+  const double mean = sum / n_used;
+  const double var = sum2 / n_used - mean * mean;
   if (var <= 1e-6) return;
   const float inv_sd = static_cast<float>(1.0 / std::sqrt(var));
   const float fmean = static_cast<float>(mean);
   for (int m = 0; m < mask_n_; ++m) {
-    sample_[static_cast<std::size_t>(m)] = (sample_[static_cast<std::size_t>(m)] - fmean) * inv_sd;
+    float& f = sample_[static_cast<std::size_t>(m)];
+    f = (f - fmean) * inv_sd;
+    if (shadow_robust) f *= keep_[static_cast<std::size_t>(m)];
   }
   const auto score_at = [&](int k) {
     k = ((k % n_angles_) + n_angles_) % n_angles_;
     const float* t = &bank_[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
     const float* f = sample_.data();
+    if (shadow_robust) {
+      // Normalised correlation over the kept samples only: the template's mean and
+      // variance over that subset differ per rotation.
+      const float* w = keep_.data();
+      float ft = 0, wt = 0, wt2 = 0;
+      for (int m = 0; m < mask_n_; ++m) {
+        ft += f[m] * t[m];
+        wt += w[m] * t[m];
+        wt2 += w[m] * t[m] * t[m];
+      }
+      const double mt = wt / n_used;
+      const double vt = wt2 / n_used - mt * mt;
+      const double r = vt > 1e-6 ? ft / (n_used * std::sqrt(vt)) : -1.0;
+      scores_[static_cast<std::size_t>(k)] = r;
+      return r;
+    }
     float a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
     int m = 0;
     for (; m + 8 <= mask_n_; m += 8) {
@@ -954,32 +1055,63 @@ void Detector::evaluate_components(const cv::Mat& grey, const cv::Rect& region, 
       }
     }
     if (dup) continue;
-    correlate(cand, !ok_refine);
+    correlate(cand, ok_refine ? Samples::raw : Samples::local_levels);
+    bool shadowed = false;  // verified by the shadow-robust correlation
     if (cand.score < p_.min_score + 0.05 && cand.score > p_.min_score - 0.2) {
       // Blur and ground near the margin bias the mass-based size, uneven light the
       // normalisation: a marginal score is retried at the seed's size and with local
       // levels before the candidate is given up.
       const double s_ref = cand.size_px;
       Candidate best = cand;
-      for (const bool local : {false, true}) {
-        for (const double s_try : {s_ref, s0}) {
-          if (!local && s_try == s_ref) continue;
-          Candidate alt = cand;
-          alt.size_px = s_try;
-          correlate(alt, local);
-          if (alt.score > best.score) best = alt;
+      // A shadow band (mast, tether, antenna) across the target darkens a strip of the
+      // white margin to a level between black and white: it pulls the darkness-weighted
+      // centre towards itself (2–4 px on a 50-px target) and the correlation's angle with
+      // it (4–5°), and mostly drops the score below min_score. The centre of the clearly
+      // dark pixels alone is not pulled: when it differs from the mass centre (on a clean
+      // target both agree to ~0.1 px), correlate there without the in-between samples
+      // first; when nothing else passes, too. Not below kShadowMinSizePx, where blur
+      // leaves few samples clearly black or white.
+      Candidate core = cand;
+      double s_core = 0;
+      const bool have_core = s_ref >= kShadowMinSizePx && dark_core_centre(grey, core, s_core);
+      const bool band_signalled =
+          have_core && (core.center_px - cand.center_px).norm() > kShadowCentreShift * s_ref + 0.5;
+      const auto try_shadow = [&]() {
+        for (const double s_try : {s_ref, s0, s_core}) {
+          Candidate a = core;
+          a.size_px = s_try;
+          correlate(a, Samples::shadow_robust);
+          if (a.score >= p_.min_score && a.score > best.score) {
+            best = a;
+            shadowed = true;
+          }
+          if (a.score < p_.min_score - kShadowHopeless) break;
         }
-      }
-      // Below ~16 px a blurred white margin never reaches the white level (the small
-      // target nested in the big arrow is bordered by black), which shrinks the mass-based
-      // size: try larger sizes too.
-      if (s_ref < 16.0) {
-        for (const double f : {1.15, 1.3}) {
-          Candidate alt = cand;
-          alt.size_px = f * s_ref;
-          correlate(alt, false);
-          if (alt.score > best.score) best = alt;
+        if (shadowed) best.nest_visible = nest_visible(grey, best.center_px, best.size_px, best.white, best.black);
+      };
+      if (band_signalled) try_shadow();
+      if (!shadowed) {
+        for (const Samples mode : {Samples::raw, Samples::local_levels}) {
+          for (const double s_try : {s_ref, s0}) {
+            if (mode == Samples::raw && s_try == s_ref) continue;
+            Candidate alt = cand;
+            alt.size_px = s_try;
+            correlate(alt, mode);
+            if (alt.score > best.score) best = alt;
+          }
         }
+        // Below ~16 px a blurred white margin never reaches the white level (the small
+        // target nested in the big arrow is bordered by black), which shrinks the mass-
+        // based size: try larger sizes too.
+        if (s_ref < 16.0) {
+          for (const double f : {1.15, 1.3}) {
+            Candidate alt = cand;
+            alt.size_px = f * s_ref;
+            correlate(alt, Samples::raw);
+            if (alt.score > best.score) best = alt;
+          }
+        }
+        if (have_core && !band_signalled && best.score < p_.min_score) try_shadow();
       }
       cand = best;
     }
@@ -993,7 +1125,9 @@ void Detector::evaluate_components(const cv::Mat& grey, const cv::Rect& region, 
       alt.score = correlate_homography(alt);
       if (alt.score < p_.min_score) continue;
       cand = alt;
-    } else if (p_.homography_min_px > 0 && cand.size_px >= p_.homography_min_px) {
+    } else if (p_.homography_min_px > 0 && cand.size_px >= p_.homography_min_px && !shadowed) {
+      // (Not under a shadow band: the level crossings along the edges it covers would
+      // land on the band's border and bias the lines.)
       refine_homography(grey, cand);
     }
     if (n_verified_ < static_cast<int>(verified_.size())) verified_[static_cast<std::size_t>(n_verified_++)] = cand;

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "synth.hpp"
@@ -109,6 +110,60 @@ TEST(Detector, RobustToShadowAcrossTargetAndGainChange) {
       const auto& d = det.detect(img, 0);
       EXPECT_TRUE(d.found) << "gain " << gain << " shadow " << shadow << " mode " << static_cast<int>(d.mode);
       EXPECT_LT((d.center_px - t.center_px).norm(), 1.0) << "gain " << gain << " shadow " << shadow;
+    }
+  }
+}
+
+// A mast's (tether's, antenna's) shadow: a straight band, 0.15 of the side wide, that
+// halves the light across one side of the target, its white margin and the arrow (as
+// tvp-sim --shadow-on-target). It darkens a strip of the margin to a level between black
+// and white, which once biased the centre by 2–4 px and the angle by 4–5° and dropped the
+// score below min_score: found now and then in full mode, lost in the next tracking frame.
+void add_band_shadow(cv::Mat& img, const Eigen::Vector2d& centre_px, double size_px, double dir_rad) {
+  const Eigen::Vector2d across(-std::sin(dir_rad), std::cos(dir_rad));
+  const double offset = 0.25 * size_px, half_width = 0.075 * size_px, penumbra = 0.02 * size_px + 1.0;
+  for (int y = 0; y < img.rows; ++y) {
+    std::uint8_t* row = img.ptr<std::uint8_t>(y);
+    for (int x = 0; x < img.cols; ++x) {
+      const double d = std::abs((Eigen::Vector2d(x, y) - centre_px).dot(across) - offset);
+      const double in = std::clamp((half_width + 0.5 * penumbra - d) / penumbra, 0.0, 1.0);
+      row[x] = cv::saturate_cast<std::uint8_t>(row[x] * (1.0 - 0.5 * in));
+    }
+  }
+}
+
+TEST(Detector, FindsAndTracksTargetUnderAShadowBand) {
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1);
+  Detector det(spec, DetectorParams{}, w, h);
+  int cases = 0;
+  for (const double size : {48.0, 80.0, 140.0}) {
+    for (const double angle : {0.51, -2.1}) {
+      for (const double band_dir : {0.2, 1.9}) {
+        det.reset();
+        ++cases;
+        for (int frame = 0; frame < 2; ++frame) {
+          SynthTarget t;
+          t.size_px = size;
+          t.angle_rad = angle;
+          t.center_px = Eigen::Vector2d(320.3, 240.6) + frame * Eigen::Vector2d(1.5, -1.0);
+          SynthScene sc;
+          sc.seed = 40 + static_cast<std::uint64_t>(cases);
+          sc.blur_px = 1.0;
+          render_synth(img, spec, t, sc);
+          add_band_shadow(img, t.center_px, size, band_dir);
+          const auto& d = det.detect(img, 0);
+          const std::string what = "size " + std::to_string(size) + " angle " + std::to_string(angle) + " band " +
+                                   std::to_string(band_dir) + " frame " + std::to_string(frame);
+          ASSERT_TRUE(d.found) << what << " mode " << static_cast<int>(d.mode);
+          EXPECT_EQ(d.mode, frame == 0 ? SearchMode::full : SearchMode::tracking) << what;
+          EXPECT_EQ(d.target, TargetKind::big) << what;
+          EXPECT_LT(std::abs(angle_diff(d.angle_rad, angle)), 1.0 * kPi / 180) << what;
+          EXPECT_LT((d.center_px - t.center_px).norm(), 1.0) << what;
+          EXPECT_NEAR(d.size_px, size, 0.08 * size) << what;
+        }
+      }
     }
   }
 }

@@ -225,7 +225,13 @@ class Detector {
   bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
   bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
   bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;
-  void correlate(Candidate& cand, bool local_levels) noexcept;
+  bool nest_visible(const cv::Mat& grey, const Eigen::Vector2d& c, double s, double white, double black) const noexcept;
+  bool dark_core_centre(const cv::Mat& grey, Candidate& cand, double& core_size_px) const noexcept;
+  /// How correlate() samples the disc: raw grey levels; soft-binarised against the tile
+  /// thresholds (a shadow edge); or leaving out samples between the black and white
+  /// levels (a shadow band that darkens part of the white margin).
+  enum class Samples : std::uint8_t { raw, local_levels, shadow_robust };
+  void correlate(Candidate& cand, Samples mode) noexcept;
   double correlate_homography(const Candidate& cand) noexcept;
   double threshold_at(double x, double y) const noexcept;
   bool extent_inside(const Eigen::Vector2d& c, double s, double angle, double margin_px) const noexcept;
@@ -257,6 +263,7 @@ class Detector {
   std::vector<float> mask_u_, mask_v_;  // template pixel centres in units of the side
   std::vector<float> bank_;
   std::vector<float> sample_;
+  std::vector<float> keep_;  // 1 = sample used by the shadow-robust correlation
   std::vector<double> scores_;
 
   std::vector<std::uint8_t> seed_mask_;  // full-resolution flood-fill window
