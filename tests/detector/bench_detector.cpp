@@ -10,18 +10,7 @@ namespace {
 using tvp::detector::Detector;
 using tvp::detector::DetectorParams;
 
-cv::Mat make_frame(int w, int h, double size_px) {
-  cv::Mat img(h, w, CV_8UC1);
-  tvp::testing::SynthTarget t;
-  t.size_px = size_px;
-  t.center_px = {0.37 * w, 0.41 * h};
-  t.angle_rad = 0.7;
-  tvp::testing::SynthScene sc;
-  sc.distractors = true;
-  sc.blur_px = 1.5;
-  tvp::testing::render_synth(img, tvp::target::TargetSpec{}, t, sc);
-  return img;
-}
+cv::Mat make_frame(int w, int h, double size_px) { return tvp::testing::make_bench_frame(w, h, size_px); }
 
 void BM_FullFrame(benchmark::State& state) {
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));

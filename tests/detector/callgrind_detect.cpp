@@ -19,15 +19,7 @@ int main(int argc, char** argv) {
   const bool tracked = argc > 1 && std::strcmp(argv[1], "tracked") == 0;
   const double size_px = argc > 2 ? std::atof(argv[2]) : 40.0;
   const int w = argc > 3 ? std::atoi(argv[3]) : 1920, h = argc > 4 ? std::atoi(argv[4]) : 1080;
-  cv::Mat img(h, w, CV_8UC1);
-  tvp::testing::SynthTarget t;
-  t.size_px = size_px;
-  t.center_px = {0.37 * w, 0.41 * h};
-  t.angle_rad = 0.7;
-  tvp::testing::SynthScene sc;
-  sc.distractors = true;
-  sc.blur_px = 1.5;
-  tvp::testing::render_synth(img, tvp::target::TargetSpec{}, t, sc);
+  const cv::Mat img = tvp::testing::make_bench_frame(w, h, size_px);
   tvp::detector::Detector det(tvp::target::TargetSpec{}, tvp::detector::DetectorParams{}, w, h);
   det.detect(img, 0);  // warm-up; locks
   if (tracked) {

@@ -146,4 +146,19 @@ inline void render_synth(cv::Mat& img, const tvp::target::TargetSpec& spec, cons
   g.convertTo(img, CV_8U);
 }
 
+/// The benchmark frame (bench_detector, callgrind_detect): textured ground with distractors,
+/// 1.5 px blur, the target at (0.37, 0.41) of the frame, rotated 0.7 rad.
+inline cv::Mat make_bench_frame(int width_px, int height_px, double size_px) {
+  cv::Mat img(height_px, width_px, CV_8UC1);
+  SynthTarget t;
+  t.size_px = size_px;
+  t.center_px = {0.37 * width_px, 0.41 * height_px};
+  t.angle_rad = 0.7;
+  SynthScene sc;
+  sc.distractors = true;
+  sc.blur_px = 1.5;
+  render_synth(img, tvp::target::TargetSpec{}, t, sc);
+  return img;
+}
+
 }  // namespace tvp::testing
