@@ -529,25 +529,38 @@ bool Detector::seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, d
 // Darkness-weighted centroid and area over the disc of radius kDiscRadius·s. The arrow's
 // dark mass is centred on the extent's centre by design (target.hpp), so the centroid of
 // (white − I) is the centre; the mass / (white − black) is the dark area = f·side².
+bool Detector::disc_inside(const Eigen::Vector2d& c, double rd) const noexcept {
+  return c.x() - rd >= 0 && c.y() - rd >= 0 && c.x() + rd <= width_ - 1 && c.y() + rd <= height_ - 1;
+}
+
+namespace {
+// Visits the pixels of the disc of radius rd around c on a grid of step st, row by row:
+// row_fn(y, row pointer, x_lo, x_hi) for every non-empty row span (x_hi inclusive). The
+// disc must be inside the image (Detector::disc_inside).
+template <class RowFn>
+void for_each_disc_row(const cv::Mat& grey, const Eigen::Vector2d& c, double rd, int st, RowFn&& row_fn) {
+  const int y_lo = static_cast<int>(std::ceil(c.y() - rd)), y_hi = static_cast<int>(std::floor(c.y() + rd));
+  for (int y = y_lo; y <= y_hi; y += st) {
+    const double dy = y - c.y();
+    const double hc = std::sqrt(std::max(0.0, rd * rd - dy * dy));
+    const int x_lo = static_cast<int>(std::ceil(c.x() - hc)), x_hi = static_cast<int>(std::floor(c.x() + hc));
+    if (x_hi < x_lo) continue;
+    row_fn(y, grey.ptr<std::uint8_t>(y), x_lo, x_hi);
+  }
+}
+}  // namespace
+
 bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out) {
   const double f = target::kDarkAreaFraction;
   double white = 0, black = 0;
   out.white = out.black = 0;
   for (int it = 0; it < p_.refine_iterations; ++it) {
     const double rd = kDiscRadius * s;
-    if (c.x() - rd < 0 || c.y() - rd < 0 || c.x() + rd > width_ - 1 || c.y() + rd > height_ - 1) {
-      return false;
-    }
+    if (!disc_inside(c, rd)) return false;
     const int st = std::max(1, static_cast<int>(s / kRefineSamplesAcross));
     std::array<std::int32_t, 256> hist{};
     std::int64_t n = 0, sx = 0, sy = 0, si = 0, six = 0, siy = 0;
-    const int y_lo = static_cast<int>(std::ceil(c.y() - rd)), y_hi = static_cast<int>(std::floor(c.y() + rd));
-    for (int y = y_lo; y <= y_hi; y += st) {
-      const double dy = y - c.y();
-      const double hc = std::sqrt(std::max(0.0, rd * rd - dy * dy));
-      const int x_lo = static_cast<int>(std::ceil(c.x() - hc)), x_hi = static_cast<int>(std::floor(c.x() + hc));
-      if (x_hi < x_lo) continue;
-      const std::uint8_t* row = grey.ptr<std::uint8_t>(y);
+    for_each_disc_row(grey, c, rd, st, [&](int y, const std::uint8_t* row, int x_lo, int x_hi) {
       std::int64_t rn = 0, rsx = 0, rsi = 0, rsix = 0;
       for (int x = x_lo; x <= x_hi; x += st) {
         const int v = row[x];
@@ -563,7 +576,7 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
       si += rsi;
       six += rsix;
       siy += rsi * y;
-    }
+    });
     if (n < 16) return false;
     // Levels: medians of the expected dark and white populations of the disc.
     const double dark_frac = std::clamp(f / (kPi * kDiscRadius * kDiscRadius), 0.05, 0.95);
@@ -600,10 +613,7 @@ bool Detector::refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s
     s = s_new;
   }
   if (s < p_.min_size_px || s > p_.max_size_px) return false;
-  if (c.x() - kDiscRadius * s < 0 || c.y() - kDiscRadius * s < 0 ||
-      c.x() + kDiscRadius * s > width_ - 1 || c.y() + kDiscRadius * s > height_ - 1) {
-    return false;
-  }
+  if (!disc_inside(c, kDiscRadius * s)) return false;
   out.center_px = c;
   out.size_px = s;
   out.white = white;
@@ -645,15 +655,10 @@ bool Detector::dark_core_centre(const cv::Mat& grey, Candidate& cand, double& co
   double m = 0;
   for (int it = 0; it < p_.refine_iterations; ++it) {
     const double rd = kDiscRadius * s;
-    if (c.x() - rd < 0 || c.y() - rd < 0 || c.x() + rd > width_ - 1 || c.y() + rd > height_ - 1) return false;
+    if (!disc_inside(c, rd)) return false;
     double mx = 0, my = 0;
     m = 0;
-    const int y_lo = static_cast<int>(std::ceil(c.y() - rd)), y_hi = static_cast<int>(std::floor(c.y() + rd));
-    for (int y = y_lo; y <= y_hi; y += st) {
-      const double dy = y - c.y();
-      const double hc = std::sqrt(std::max(0.0, rd * rd - dy * dy));
-      const int x_lo = static_cast<int>(std::ceil(c.x() - hc)), x_hi = static_cast<int>(std::floor(c.x() + hc));
-      const std::uint8_t* row = grey.ptr<std::uint8_t>(y);
+    for_each_disc_row(grey, c, rd, st, [&](int y, const std::uint8_t* row, int x_lo, int x_hi) {
       double rm = 0, rmx = 0;
       for (int x = x_lo; x <= x_hi; x += st) {
         // Saturated at black: a shadowed (darker) arrow weighs no more than a lit one.
@@ -665,7 +670,7 @@ bool Detector::dark_core_centre(const cv::Mat& grey, Candidate& cand, double& co
       m += rm;
       mx += rmx;
       my += rm * y;
-    }
+    });
     if (!(m > 0)) return false;
     const Eigen::Vector2d c_new(mx / m, my / m);
     if ((c_new - cand.center_px).norm() > 0.2 * s) return false;

@@ -222,6 +222,8 @@ class Detector {
   void binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int dec);
   int find(int i) noexcept;
   void evaluate_components(const cv::Mat& grey, const cv::Rect& region, int dec, double s_lo, double s_hi);
+  /// The disc of radius rd (px) around c lies inside the image.
+  bool disc_inside(const Eigen::Vector2d& c, double rd) const noexcept;
   bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
   bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
   bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;
