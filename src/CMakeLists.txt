@@ -8,8 +8,8 @@ set(TVP_STAGES
   recording   # recording directories and CSV files (conventions.md)
   link        # MAVLink 2 and NMEA 0183 encoders/parsers (pure)
   output      # per-fix FC output streams (NMEA epochs, MAVLink frames) at their rates
-  config      # TOML configuration with file/line/key errors
   pipeline    # telemetry buffer, per-frame fix, smoothing
+  config      # TOML configuration: maps each section onto its stage's parameters
   serial      # termios serial port (hardware edge)
 )
 foreach(stage IN LISTS TVP_STAGES)

@@ -1,7 +1,4 @@
-# Needs the detector's parameter struct; skipped until that library exists.
-if(TARGET tvp::detector)
-  tvp_add_library(config
-    SOURCES config.cpp
-    PUBLIC_DEPS tvp::core tvp::geometry tvp::target tvp::detector tvp::output
-    PRIVATE_DEPS PkgConfig::TOMLPLUSPLUS)
-endif()
+# The configuration file: maps each TOML section onto its stage's parameter struct.
+tvp_add_library(config
+  SOURCES toml_section.cpp config.cpp
+  PUBLIC_DEPS tvp::core tvp::geometry tvp::target tvp::detector tvp::pipeline tvp::output PkgConfig::TOMLPLUSPLUS)

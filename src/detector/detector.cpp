@@ -55,40 +55,32 @@ double wrap_pi(double a) {
   return a;
 }
 
-void require(bool ok, const char* name, const std::string& why) {
-  if (!ok) throw std::invalid_argument(std::string("detector parameter ") + name + ": " + why);
-}
-
 }  // namespace
+
+void validate(const DetectorParams& p) {
+  check_params(p);
+  if (p.decimate != 1 && p.decimate != 2 && p.decimate != 4 && p.decimate != 8) {
+    throw ParamError("decimate", "expected 1, 2, 4 or 8, got " + std::to_string(p.decimate));
+  }
+  if (!(p.min_fill < p.max_fill)) {
+    throw ParamError("min_fill", "must be less than max_fill (" + number_text(p.max_fill) + "), got " +
+                                     number_text(p.min_fill));
+  }
+  if (!(p.coarse_step_deg >= p.angle_step_deg)) {
+    throw ParamError("coarse_step_deg", "must be at least angle_step_deg (" + number_text(p.angle_step_deg) +
+                                            "), got " + number_text(p.coarse_step_deg));
+  }
+}
 
 Detector::Detector(const target::TargetSpec& spec, const DetectorParams& params, int width_px,
                    int height_px)
     : spec_(spec), p_(params), width_(width_px), height_(height_px) {
   target::validate(spec_);
-  require(width_px >= 16 && height_px >= 16, "frame size", "must be at least 16×16 px");
-  require(p_.decimate == 1 || p_.decimate == 2 || p_.decimate == 4 || p_.decimate == 8,
-          "decimate", "must be 1, 2, 4 or 8");
-  require(p_.tile_px >= 2 && p_.tile_px <= 64, "tile_px", "must be in [2, 64]");
-  for (int r : p_.reach_tiles) require(r >= 0 && r <= 64, "reach_tiles", "each must be in [0, 64]");
-  require(p_.threshold_fraction > 0.05 && p_.threshold_fraction < 0.95, "threshold_fraction", "must be in (0.05, 0.95)");
-  require(p_.min_contrast_dn >= 1 && p_.min_contrast_dn <= 255, "min_contrast_dn", "must be in [1, 255]");
-  require(p_.min_size_px >= 4.0, "min_size_px", "must be >= 4");
-  require(p_.max_aspect >= 1.0, "max_aspect", "must be >= 1");
-  require(p_.min_fill >= 0.0 && p_.max_fill <= 1.0 && p_.min_fill < p_.max_fill, "min_fill/max_fill",
-          "need 0 <= min_fill < max_fill <= 1");
-  require(p_.max_candidates >= 1 && p_.max_candidates <= 1024, "max_candidates", "must be in [1, 1024]");
-  require(p_.template_px >= 8 && p_.template_px <= 128, "template_px", "must be in [8, 128]");
-  require(p_.angle_step_deg > 0.05 && p_.angle_step_deg <= 30.0, "angle_step_deg", "must be in (0.05, 30]");
-  require(p_.coarse_step_deg >= p_.angle_step_deg && p_.coarse_step_deg <= 45.0, "coarse_step_deg",
-          "must be in [angle_step_deg, 45]");
-  require(p_.min_score > 0.0 && p_.min_score < 1.0, "min_score", "must be in (0, 1)");
-  require(p_.refine_iterations >= 1 && p_.refine_iterations <= 10, "refine_iterations", "must be in [1, 10]");
-  require(p_.track_roi_scale >= 1.0, "track_roi_scale", "must be >= 1");
-  require(p_.grow_factor > 1.0, "grow_factor", "must be > 1");
-  require(p_.track_min_dec_px >= 8, "track_min_dec_px", "must be >= 8");
-  require(p_.max_track_decimate >= 1 && p_.max_track_decimate <= 16, "max_track_decimate", "must be in [1, 16]");
-  require(p_.switch_hysteresis >= 0.0 && p_.switch_hysteresis < 1.0, "switch_hysteresis", "must be in [0, 1)");
-  require(p_.thresh_val_px2_per_m > 0.0, "thresh_val_px2_per_m", "must be > 0");
+  validate(p_);
+  if (width_px < 16 || height_px < 16) {
+    throw std::invalid_argument("Detector: a " + std::to_string(width_px) + "×" + std::to_string(height_px) +
+                                " px frame is too small (at least 16×16 px)");
+  }
   if (p_.max_size_px <= 0.0) p_.max_size_px = static_cast<double>(std::max(width_px, height_px));
 
   // Worst-case buffers: the decimated region never exceeds the full frame at p_.decimate

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace tvp::geometry {
 
@@ -38,5 +39,17 @@ Eigen::Matrix3d default_camera_to_body() noexcept {
 Eigen::Matrix3d Mount::camera_to_body() const noexcept {
   return body_to_ned(misalignment) * default_camera_to_body();
 }
+
+Mount MountConfig::mount() const noexcept {
+  constexpr double kDegToRad = std::numbers::pi / 180.0;
+  Mount m;
+  m.misalignment.roll_rad = roll_deg * kDegToRad;
+  m.misalignment.pitch_rad = pitch_deg * kDegToRad;
+  m.misalignment.yaw_rad = yaw_deg * kDegToRad;
+  m.lever_arm_b_m = Eigen::Vector3d(lever_arm_x_m, lever_arm_y_m, lever_arm_z_m);
+  return m;
+}
+
+void validate(const MountConfig& config) { check_params(config); }
 
 }  // namespace tvp::geometry

@@ -1,6 +1,7 @@
 #include "tvp/geometry/camera.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include <opencv2/core.hpp>
@@ -15,6 +16,16 @@ CameraModel::CameraModel(const Intrinsics& intrinsics) : k_(intrinsics) {
     throw std::invalid_argument("camera: focal lengths fx, fy must be positive and finite");
   if (!std::isfinite(k_.cx_px) || !std::isfinite(k_.cy_px))
     throw std::invalid_argument("camera: principal point must be finite");
+}
+
+void validate(const CameraConfig& config) { check_params(config); }
+
+CameraModel CameraModel::from_config(const CameraConfig& c, const std::string& calibration_path) {
+  constexpr double kDegToRad = std::numbers::pi / 180.0;
+  if (!c.calibration_file.empty()) return from_opencv_file(calibration_path);
+  Intrinsics k = from_fov(c.width_px, c.height_px, c.fov_x_deg * kDegToRad, c.fov_y_deg * kDegToRad).intrinsics();
+  k.distortion = c.distortion;
+  return CameraModel(k);
 }
 
 CameraModel CameraModel::from_fov(int width_px, int height_px, double fov_x_rad, double fov_y_rad) {

@@ -1,9 +1,12 @@
 #include "tvp/geometry/geodesy.hpp"
 
+#include <numbers>
 #include <stdexcept>
 #include <vector>
 
 #include <GeographicLib/Geocentric.hpp>
+
+#include "tvp/geometry/attitude.hpp"
 
 namespace tvp::geometry {
 
@@ -17,6 +20,10 @@ Eigen::Matrix3d ned_to_enu() {
   return P;
 }
 }  // namespace
+
+double SurveyConfig::heading_rad() const noexcept { return wrap_pi(heading_deg * (std::numbers::pi / 180.0)); }
+
+void validate(const SurveyConfig& config) { check_params(config); }
 
 LocalFrame::LocalFrame(const GeodeticPoint& origin) : origin_(origin) {
   if (!(origin.lat_deg >= -90.0 && origin.lat_deg <= 90.0))

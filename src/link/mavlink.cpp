@@ -49,24 +49,7 @@ Eigen::Matrix3d r_nb(double roll, double pitch, double yaw) {
 
 }  // namespace
 
-void validate(const MavlinkConfig& c) {
-  auto fail = [](const std::string& key, const std::string& why) {
-    throw std::invalid_argument("outputs.mavlink." + key + ": " + why);
-  };
-  if (c.system_id == 0) fail("system_id", "must be 1–255");
-  if (c.component_id == 0) fail("component_id", "must be 1–255");
-  if (c.fc_system_id == 0) fail("fc_system_id", "must be 1–255");
-  for (auto [key, rate] : {std::pair{"heartbeat_rate_hz", c.heartbeat_rate_hz}, {"gps_input_rate_hz", c.gps_input_rate_hz},
-                           {"vision_position_rate_hz", c.vision_position_rate_hz},
-                           {"landing_target_rate_hz", c.landing_target_rate_hz}}) {
-    if (!(rate > 0.0 && rate <= 100.0)) fail(key, "must be in (0, 100] Hz, got " + std::to_string(rate));
-  }
-  if (c.satellites < 0 || c.satellites > 255) fail("satellites", "must be 0–255");
-  if (!(std::abs(c.geoid_separation_m) < 200.0)) fail("geoid_separation_m", "must be within ±200 m");
-  if (!(c.uere_m > 0.0)) fail("uere_m", "must be > 0");
-  if (c.gps_leap_seconds < 0 || c.gps_leap_seconds > 100) fail("gps_leap_seconds", "must be 0–100");
-  if (!(c.unmeasured_angle_variance_rad2 > 0.0)) fail("unmeasured_angle_variance_rad2", "must be > 0");
-}
+void validate(const MavlinkConfig& c) { check_params(c); }
 
 std::uint32_t message_id(FcStream stream) noexcept {
   switch (stream) {

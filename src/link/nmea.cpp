@@ -112,18 +112,9 @@ bool parse_angle(std::string_view value, std::string_view hemi, int deg_digits, 
 }  // namespace
 
 void validate(const NmeaConfig& c) {
-  auto fail = [](const std::string& key, const std::string& why) {
-    throw std::invalid_argument("outputs.nmea." + key + ": " + why);
-  };
+  check_params(c);
   if (c.talker.size() != 2 || !std::all_of(c.talker.begin(), c.talker.end(), [](char ch) { return ch >= 'A' && ch <= 'Z'; }))
-    fail("talker", "must be two capital letters (GP, GN), got \"" + c.talker + "\"");
-  if (!(c.rate_hz >= 1.0 && c.rate_hz <= 20.0)) fail("rate_hz", "must be 1–20 Hz, got " + std::to_string(c.rate_hz));
-  if (c.satellites < 0 || c.satellites > 99) fail("satellites", "must be 0–99");
-  if (c.fix_quality < 1 || c.fix_quality > 8) fail("fix_quality", "must be 1–8 (1 = GPS fix)");
-  if (!(std::abs(c.geoid_separation_m) < 200.0)) fail("geoid_separation_m", "must be within ±200 m");
-  if (!(c.uere_m > 0.0)) fail("uere_m", "must be > 0");
-  if (!(c.velocity.tau_s >= 0.0)) fail("velocity.tau_s", "must be ≥ 0");
-  if (!(c.velocity.max_gap_s > 0.0)) fail("velocity.max_gap_s", "must be > 0");
+    throw ParamError("talker", "expected two capital letters (GP, GN), got \"" + c.talker + "\"");
 }
 
 std::uint8_t nmea_checksum(std::string_view body) noexcept {

@@ -7,11 +7,24 @@ namespace {
 double gate_rate(bool enabled, double rate_hz) { return enabled ? rate_hz : 1.0; }
 }  // namespace
 
+void validate(const OutputsConfig& config) {
+  try {
+    link::validate(config.nmea_config);
+  } catch (const ParamError& e) {
+    throw e.within("nmea");
+  }
+  try {
+    link::validate(config.mavlink_config);
+  } catch (const ParamError& e) {
+    throw e.within("mavlink");
+  }
+}
+
 FixOutputs::FixOutputs(const OutputsConfig& config, const link::GeoPoint& origin)
-    : config_(config),
+    : config_((validate(config), config)),
       origin_(origin),
-      nmea_((link::validate(config.nmea_config), config.nmea_config)),
-      mavlink_((link::validate(config.mavlink_config), config.mavlink_config)),
+      nmea_(config.nmea_config),
+      mavlink_(config.mavlink_config),
       nmea_gate_(config.nmea_config.rate_hz),
       heartbeat_gate_(gate_rate(config.mavlink_config.heartbeat, config.mavlink_config.heartbeat_rate_hz)),
       gps_input_gate_(gate_rate(config.mavlink_config.gps_input, config.mavlink_config.gps_input_rate_hz)),

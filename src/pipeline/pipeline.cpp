@@ -22,8 +22,7 @@ double elapsed_ms(std::chrono::steady_clock::time_point a, std::chrono::steady_c
 
 }  // namespace
 
-SmootherParams smoother_params(const config::Config& cfg) {
-  const config::SmoothingConfig& s = cfg.smoothing;
+SmootherParams smoother_params(const SmoothingConfig& s) {
   SmootherParams p;
   p.step_h_m = s.step_h_m;
   p.step_v_m = s.step_v_m;
@@ -37,26 +36,26 @@ SmootherParams smoother_params(const config::Config& cfg) {
   return p;
 }
 
-TelemetryParams telemetry_params(const config::Config& cfg) {
+TelemetryParams telemetry_params(const TelemetryConfig& telemetry, const HeightConfig& height) {
   TelemetryParams p;
-  p.max_gap_ns = ms_to_ns(cfg.telemetry.max_gap_ms);
-  p.latency_ns = ms_to_ns(cfg.telemetry.latency_ms);
-  p.baro_stale_ns = ms_to_ns(cfg.height.baro_stale_ms);
-  p.attitude_mode = cfg.telemetry.attitude_mode == "latest" ? AttitudeMode::latest : AttitudeMode::interpolate;
+  p.max_gap_ns = ms_to_ns(telemetry.max_gap_ms);
+  p.latency_ns = ms_to_ns(telemetry.latency_ms);
+  p.baro_stale_ns = ms_to_ns(height.baro_stale_ms);
+  p.attitude_mode = telemetry.attitude_mode;
   return p;
 }
 
-Pipeline::Pipeline(const config::Config& cfg)
+Pipeline::Pipeline(const PipelineConfig& cfg)
     : cfg_(cfg),
-      camera_(config::to_camera(cfg)),
-      mount_(config::to_mount(cfg)),
-      frame_(config::to_survey_point(cfg)),
-      target_heading_rad_(config::survey_heading_rad(cfg)),
-      sources_(config::to_error_sources(cfg)),
-      vision_yaw_(cfg.telemetry.yaw_source == "vision"),
-      telemetry_(telemetry_params(cfg)),
+      camera_(cfg.camera.intrinsics),
+      mount_(cfg.mount.mount()),
+      frame_(cfg.survey.origin()),
+      target_heading_rad_(cfg.survey.heading_rad()),
+      sources_(cfg.uncertainty.sources()),
+      vision_yaw_(cfg.telemetry.yaw_source == YawSource::vision),
+      telemetry_(telemetry_params(cfg.telemetry, cfg.height)),
       detector_(cfg.target, cfg.detector, camera_.width_px(), camera_.height_px()),
-      smoother_(smoother_params(cfg)) {}
+      smoother_(smoother_params(cfg.smoothing)) {}
 
 void Pipeline::reset() {
   detector_.reset();

@@ -9,20 +9,12 @@
 namespace tvp::target {
 
 void validate(const TargetSpec& spec) {
-  if (!(spec.big_size_m > 0.0) || !std::isfinite(spec.big_size_m)) {
-    throw std::invalid_argument("[target] big_size_m must be a positive number of metres, got " +
-                                std::to_string(spec.big_size_m));
-  }
-  if (!(spec.small_size_m > 0.0) || !std::isfinite(spec.small_size_m)) {
-    throw std::invalid_argument("[target] small_size_m must be a positive number of metres, got " +
-                                std::to_string(spec.small_size_m));
-  }
+  check_params(spec);
   if (spec.small_size_m > kMaxNestedRatio * spec.big_size_m) {
-    throw std::invalid_argument(
-        "[target] small_size_m = " + std::to_string(spec.small_size_m) +
-        " does not fit inside the big arrow's centre: it must be <= " +
-        std::to_string(kMaxNestedRatio) + " * big_size_m = " +
-        std::to_string(kMaxNestedRatio * spec.big_size_m) + " m");
+    throw ParamError("small_size_m", std::to_string(spec.small_size_m) +
+                                         " m does not fit inside the big arrow's centre: it must be <= " +
+                                         std::to_string(kMaxNestedRatio) + " * big_size_m = " +
+                                         std::to_string(kMaxNestedRatio * spec.big_size_m) + " m");
   }
 }
 

@@ -1,10 +1,13 @@
 #include "tvp/config/config.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <functional>
+#include <limits>
 #include <numbers>
+#include <sstream>
 
 #include <unistd.h>
 
@@ -192,12 +195,12 @@ TEST(Config, DetectorKeysMapOntoDetectorParams) {
   EXPECT_DOUBLE_EQ(c.detector.min_score, 0.8);
   EXPECT_EQ(error_of("[detector]\ndecimate = 3\n"), "t.toml:2: [detector] decimate: expected 1, 2, 4 or 8, got 3");
   EXPECT_EQ(error_of("[detector]\nreach_tiles = [1, 2]\n"),
-            "t.toml:2: [detector] reach_tiles: expected an array of 3 integers in [1, 256], got an array");
+            "t.toml:2: [detector] reach_tiles: expected an array of 3 integers in [1, 64], got an array");
 }
 
 TEST(Config, TargetSizesAreValidated) {
   const std::string e = error_of("[target]\nbig_size_m = 1.0\nsmall_size_m = 0.5\n");
-  EXPECT_EQ(e.rfind("t.toml:3: [target]: ", 0), 0u) << e;
+  EXPECT_EQ(e.rfind("t.toml:3: [target] small_size_m: 0.500000 m does not fit", 0), 0u) << e;
 }
 
 TEST(Config, OverridesApplyAndAreNamedInErrors) {
@@ -205,7 +208,7 @@ TEST(Config, OverridesApplyAndAreNamedInErrors) {
                                {Override::parse("smoothing.step_h_m=0.2"), Override::parse("telemetry.yaw_source=telemetry"),
                                 Override::parse("camera.width_px=640")});
   EXPECT_DOUBLE_EQ(c.smoothing.step_h_m, 0.2);
-  EXPECT_EQ(c.telemetry.yaw_source, "telemetry");
+  EXPECT_EQ(c.telemetry.yaw_source, pipeline::YawSource::telemetry);
   EXPECT_EQ(c.camera.width_px, 640);
   EXPECT_DOUBLE_EQ(c.camera.intrinsics.cx_px, 319.5);
 
@@ -229,11 +232,11 @@ TEST(Config, OverrideSyntax) {
 
 TEST(Config, MountConvertsDegreesToRadians) {
   const Config c = load_string("[mount]\nroll_deg = 1.5\nyaw_deg = -90\nlever_arm_z_m = 0.1\n", "t.toml", "");
-  const geometry::Mount m = to_mount(c);
+  const geometry::Mount m = c.mount.mount();
   EXPECT_NEAR(m.misalignment.roll_rad, 1.5 * std::numbers::pi / 180.0, 1e-15);
   EXPECT_NEAR(m.misalignment.yaw_rad, -std::numbers::pi / 2.0, 1e-15);
   EXPECT_DOUBLE_EQ(m.lever_arm_b_m.z(), 0.1);
-  EXPECT_NEAR(survey_heading_rad(load_string("[survey]\nheading_deg = 270\n", "t.toml", "")), -std::numbers::pi / 2,
+  EXPECT_NEAR(load_string("[survey]\nheading_deg = 270\n", "t.toml", "").survey.heading_rad(), -std::numbers::pi / 2,
               1e-12);
 }
 
@@ -268,6 +271,169 @@ TEST(Config, CalibrationFileIsRelativeToTheConfigFile) {
   }
   cv::utils::logging::setLogLevel(level);
   std::filesystem::remove_all(dir);
+}
+
+// ---- the configuration accepts exactly what each stage accepts ----
+
+/// Lists every number and integer key of a stage's parameter list with its range.
+struct Probe : IgnoreParams {
+  struct Key {
+    std::string path;  ///< "rate_hz", "nmea.rate_hz"
+    bool integer = false;
+    double lo = 0, hi = 0;
+    bool lo_open = false, hi_open = false;
+  };
+  Probe(std::string p, std::vector<Key>* k) : prefix(std::move(p)), keys(k) {}
+  std::string prefix;
+  std::vector<Key>* keys = nullptr;
+  void number(const char* k, double&, const Range& r) {
+    keys->push_back({prefix + k, false, r.lo, r.hi, r.lo_open, r.hi_open});
+  }
+  void duration_ms(const char* k, std::int64_t&, const Range& r) { number(k, dummy_, r); }
+  template <class T>
+  void integer(const char* k, T&, const IntRange& r) {
+    keys->push_back({prefix + k, true, static_cast<double>(r.lo), static_cast<double>(r.hi), false, false});
+  }
+  template <class F>
+  void section(const char* k, F&& fn) {
+    Probe sub{prefix + k + ".", keys};
+    fn(sub);
+  }
+  double dummy_ = 0;
+};
+
+/// Sets the field at one key path to a value.
+struct Setter : IgnoreParams {
+  Setter(std::string p, double v, std::string pre) : path(std::move(p)), value(v), prefix(std::move(pre)) {}
+  std::string path;
+  double value = 0;
+  std::string prefix;
+  void number(const char* k, double& f, const Range&) {
+    if (prefix + k == path) f = value;
+  }
+  void duration_ms(const char* k, std::int64_t& ns, const Range&) {
+    if (prefix + k == path) ns = static_cast<std::int64_t>(value * 1e6);
+  }
+  template <class T>
+  void integer(const char* k, T& f, const IntRange&) {
+    if (prefix + k != path) return;
+    f = static_cast<T>(value);
+    representable = static_cast<double>(f) == value;
+  }
+  template <class F>
+  void section(const char* k, F&& fn) {
+    Setter sub{path, value, prefix + k + "."};
+    fn(sub);
+    representable = representable && sub.representable;
+  }
+  bool representable = true;
+};
+
+std::string toml_number(double v, bool integer) {
+  if (integer) return std::to_string(static_cast<long long>(v));
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, r.ptr);
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+
+/// For every number/integer key of P: the values at and just beyond its bounds are
+/// accepted by the configuration exactly when the stage's validate() accepts them, and a
+/// rejection names the file, the line and the section.
+template <class P>
+void expect_config_agrees_with_stage(const std::string& section, const std::function<void(const P&)>& stage_validate) {
+  std::vector<Probe::Key> keys;
+  P probe_params{};
+  Probe probe{"", &keys};
+  visit_params(probe, probe_params);
+  ASSERT_FALSE(keys.empty()) << section;
+  for (const Probe::Key& k : keys) {
+    std::vector<double> values;
+    const double span = std::isfinite(k.hi - k.lo) ? k.hi - k.lo : std::isfinite(k.lo) ? std::abs(k.lo) : std::abs(k.hi);
+    const double step = k.integer ? 1.0 : 1e-3 * std::max(1.0, std::isfinite(span) ? span : 1.0);
+    for (double b : {k.lo, k.hi}) {
+      if (!std::isfinite(b)) continue;
+      values.push_back(b);
+      values.push_back(b - step);
+      values.push_back(b + step);
+    }
+    for (double v : values) {
+      P p{};
+      Setter set{k.path, v, ""};
+      visit_params(set, p);
+      if (!set.representable) continue;  // e.g. −1 for a std::uint8_t field: no struct can hold it
+      bool stage_ok = true;
+      try {
+        stage_validate(p);
+      } catch (const ParamError&) {
+        stage_ok = false;
+      }
+      const auto dot = k.path.rfind('.');
+      const std::string table = dot == std::string::npos ? section : section + "." + k.path.substr(0, dot);
+      const std::string leaf = dot == std::string::npos ? k.path : k.path.substr(dot + 1);
+      const std::string text = "[" + table + "]\n" + leaf + " = " + toml_number(v, k.integer) + "\n";
+      const std::string e = error_of(text);
+      const bool config_ok = e == "(no error)";
+      EXPECT_EQ(stage_ok, config_ok) << text << e;
+      if (!config_ok) {
+        EXPECT_EQ(e.rfind("t.toml:", 0), 0u) << e;
+        EXPECT_NE(e.find("[" + table + "] "), std::string::npos) << text << e;
+      }
+    }
+  }
+}
+
+TEST(Config, AcceptsExactlyWhatEachStageAccepts) {
+  expect_config_agrees_with_stage<geometry::CameraConfig>("camera", [](const auto& p) { geometry::validate(p); });
+  expect_config_agrees_with_stage<geometry::MountConfig>("mount", [](const auto& p) { geometry::validate(p); });
+  expect_config_agrees_with_stage<target::TargetSpec>("target", [](const auto& p) { target::validate(p); });
+  expect_config_agrees_with_stage<geometry::SurveyConfig>("survey", [](const auto& p) { geometry::validate(p); });
+  expect_config_agrees_with_stage<detector::DetectorParams>("detector", [](const auto& p) { detector::validate(p); });
+  expect_config_agrees_with_stage<pipeline::TelemetryConfig>("telemetry", [](const auto& p) { pipeline::validate(p); });
+  expect_config_agrees_with_stage<pipeline::HeightConfig>("height", [](const auto& p) { pipeline::validate(p); });
+  expect_config_agrees_with_stage<pipeline::SmoothingConfig>("smoothing", [](const auto& p) { pipeline::validate(p); });
+  expect_config_agrees_with_stage<pipeline::UncertaintyConfig>("uncertainty",
+                                                               [](const auto& p) { pipeline::validate(p); });
+  expect_config_agrees_with_stage<output::OutputsConfig>("outputs", [](const auto& p) { output::validate(p); });
+}
+
+TEST(Config, DetectorRangesAreTheDetectorsOwn) {
+  // tile_px used to pass the configuration up to 256 and fail later, without a line.
+  EXPECT_EQ(error_of("[detector]\ntile_px = 100\n"), "t.toml:2: [detector] tile_px: expected an integer in [2, 64], got 100");
+  EXPECT_EQ(error_of("", {Override::parse("detector.min_score=0")}),
+            "--set detector.min_score=0: [detector] min_score: expected a number in (0, 1), got 0");
+  // A rule between two keys names the key and points at the section when it is not in the file.
+  EXPECT_EQ(error_of("[detector]\nmax_fill = 0.2\n"),
+            "t.toml:1: [detector] min_fill: must be less than max_fill (0.2), got 0.22");
+  EXPECT_EQ(error_of("[detector]\nangle_step_deg = 5\ncoarse_step_deg = 2\n"),
+            "t.toml:3: [detector] coarse_step_deg: must be at least angle_step_deg (5), got 2");
+  // Every configuration the loader accepts builds a detector.
+  const Config c = load_string("[detector]\ntile_px = 64\nreach_tiles = [64, 64, 64]\nrefine_iterations = 10\n", "t.toml", "");
+  EXPECT_NO_THROW(detector::Detector(c.target, c.detector, 64, 64));
+}
+
+TEST(Config, EnumsAreParsedOnce) {
+  const Config c = load_string("[telemetry]\nyaw_source = \"telemetry\"\nattitude_mode = \"latest\"\n"
+                               "[detector]\nthreshold_mode = \"learned\"\n"
+                               "[outputs.mavlink]\nlanding_target_mode = \"px4_local_ned\"\n",
+                               "t.toml", "");
+  EXPECT_EQ(c.telemetry.yaw_source, pipeline::YawSource::telemetry);
+  EXPECT_EQ(c.telemetry.attitude_mode, pipeline::AttitudeMode::latest);
+  EXPECT_EQ(c.detector.threshold_mode, detector::ThresholdMode::learned);
+  EXPECT_EQ(c.outputs.mavlink_config.landing_target_mode, link::LandingTargetMode::px4_local_ned);
+  EXPECT_EQ(error_of("[telemetry]\nattitude_mode = 1\n"),
+            "t.toml:2: [telemetry] attitude_mode: expected one of \"interpolate\" \"latest\", got 1");
+}
+
+TEST(Config, NestedStageErrorsNameTheNestedSection) {
+  // The stage's own rule (not a range) reported at the nested key's line.
+  EXPECT_EQ(error_of("[outputs.mavlink]\nheartbeat = true\n[outputs.nmea]\nrate_hz = 5\ntalker = \"G1\"\n"),
+            "t.toml:5: [outputs.nmea] talker: expected two capital letters (GP, GN), got \"G1\"");
+  EXPECT_EQ(error_of("[outputs.mavlink]\ntimesync_window_ms = 0\n"),
+            "t.toml:2: [outputs.mavlink] timesync_window_ms: expected a number > 0, got 0");
+  const Config c = load_string("[outputs.mavlink]\ntimesync_window_ms = 2.5\n", "t.toml", "");
+  EXPECT_EQ(c.outputs.mavlink_config.time_sync.one_way_window_ns, 2'500'000);
 }
 
 TEST(Config, MissingFile) {

@@ -177,8 +177,9 @@ TEST(NmeaConfigValidation, NamesTheKey) {
   try {
     validate(cfg);
     FAIL() << "expected an exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("outputs.nmea.rate_hz"), std::string::npos);
+  } catch (const ParamError& e) {
+    EXPECT_EQ(e.key(), "rate_hz");
+    EXPECT_EQ(e.message(), "expected a number in [1, 20], got 50");
   }
   cfg = {};
   cfg.talker = "gp";

@@ -2,6 +2,7 @@
 //   build/<dir>/tests/pipeline/bench_pipeline
 #include <benchmark/benchmark.h>
 
+#include "tvp/config/config.hpp"
 #include "tvp/pipeline/pipeline.hpp"
 #include "tvp/sim/flight.hpp"
 #include "tvp/sim/renderer.hpp"
@@ -43,9 +44,9 @@ BENCHMARK(BM_Smoother);
 void BM_PipelineFrame(benchmark::State& state) {
   config::Config cfg = config::defaults();
   const double height_m = static_cast<double>(state.range(0));
-  const geometry::CameraModel camera = config::to_camera(cfg);
-  sim::Renderer renderer(camera, config::to_mount(cfg),
-                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
+  sim::Renderer renderer(camera, cfg.mount.mount(),
+                         sim::make_default_scene(cfg.target, cfg.survey.heading_rad(), sim::SceneOptions{}),
                          sim::RenderOptions{});
   sim::FrameParams fp;
   fp.pose.uav_from_target_ned_m = Eigen::Vector3d(3.0, -2.0, -height_m);

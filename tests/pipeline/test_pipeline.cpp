@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
+#include "tvp/config/config.hpp"
 #include "tvp/sim/flight.hpp"
 #include "tvp/sim/renderer.hpp"
 #include "tvp/sim/scene.hpp"
@@ -34,7 +35,7 @@ struct Flight {
 };
 
 Flight hover(const config::Config& cfg, double height_m, double duration_s, bool noise) {
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   sim::ScenarioSpec spec;
   spec.kind = sim::ScenarioKind::hover;
   spec.height_m = height_m;
@@ -52,10 +53,10 @@ Flight hover(const config::Config& cfg, double height_m, double duration_s, bool
 
 TEST(Pipeline, HoverWithExactTelemetryIsAccurate) {
   const config::Config cfg = small_config();
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   const Flight fl = hover(cfg, 60.0, 1.0, false);
-  sim::Renderer renderer(camera, config::to_mount(cfg),
-                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+  sim::Renderer renderer(camera, cfg.mount.mount(),
+                         sim::make_default_scene(cfg.target, cfg.survey.heading_rad(), sim::SceneOptions{}),
                          sim::RenderOptions{});
   Pipeline pipe(cfg);
   for (const auto& a : fl.telemetry.attitude) pipe.push(a);
@@ -88,10 +89,10 @@ TEST(Pipeline, HoverWithExactTelemetryIsAccurate) {
 
 TEST(Pipeline, SteadyStateFramesDoNotAllocate) {
   const config::Config cfg = small_config();
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   const Flight fl = hover(cfg, 40.0, 0.5, true);
-  sim::Renderer renderer(camera, config::to_mount(cfg),
-                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+  sim::Renderer renderer(camera, cfg.mount.mount(),
+                         sim::make_default_scene(cfg.target, cfg.survey.heading_rad(), sim::SceneOptions{}),
                          sim::RenderOptions{});
   std::vector<cv::Mat> frames(fl.frames_ns.size());
   for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -113,10 +114,10 @@ TEST(Pipeline, SteadyStateFramesDoNotAllocate) {
 
 TEST(Pipeline, NoTelemetryGivesTelemetryMissing) {
   const config::Config cfg = small_config();
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   const Flight fl = hover(cfg, 30.0, 0.2, false);
-  sim::Renderer renderer(camera, config::to_mount(cfg),
-                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+  sim::Renderer renderer(camera, cfg.mount.mount(),
+                         sim::make_default_scene(cfg.target, cfg.survey.heading_rad(), sim::SceneOptions{}),
                          sim::RenderOptions{});
   Pipeline pipe(cfg);
   cv::Mat img;
@@ -149,10 +150,10 @@ TEST(Pipeline, ParamsConvertUnits) {
   cfg.smoothing.hold_s = 0.25;
   cfg.telemetry.latency_ms = -3.5;
   cfg.height.baro_stale_ms = 200;
-  const SmootherParams sp = smoother_params(cfg);
+  const SmootherParams sp = smoother_params(cfg.smoothing);
   EXPECT_NEAR(sp.step_yaw_rad, 6.0 * kDeg, 1e-15);
   EXPECT_EQ(sp.hold_ns, 250'000'000);
-  const TelemetryParams tp = telemetry_params(cfg);
+  const TelemetryParams tp = telemetry_params(cfg.telemetry, cfg.height);
   EXPECT_EQ(tp.latency_ns, -3'500'000);
   EXPECT_EQ(tp.baro_stale_ns, 200'000'000);
 }

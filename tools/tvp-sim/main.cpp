@@ -146,10 +146,10 @@ int run(const Args& a) {
       (cfg.camera.intrinsics.width_px != a.width_px || cfg.camera.intrinsics.height_px != a.height_px))
     throw std::runtime_error("--width/--height " + std::to_string(a.width_px) + "x" + std::to_string(a.height_px) +
                              " differ from the calibration file " + cfg.camera.resolved_calibration_path);
-  const geometry::CameraModel camera = config::to_camera(cfg);
-  const geometry::Mount mount = config::to_mount(cfg);
-  const geometry::LocalFrame local(config::to_survey_point(cfg));
-  const double heading_rad = config::survey_heading_rad(cfg);
+  const geometry::CameraModel camera(cfg.camera.intrinsics);
+  const geometry::Mount mount = cfg.mount.mount();
+  const geometry::LocalFrame local(cfg.survey.origin());
+  const double heading_rad = cfg.survey.heading_rad();
 
   sim::ScenarioSpec spec;
   spec.kind = *kind;

@@ -14,6 +14,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "tvp/core/fix.hpp"
+#include "tvp/core/params.hpp"
 #include "tvp/target/target.hpp"
 
 namespace tvp::detector {
@@ -32,6 +33,8 @@ enum class ThresholdMode : std::uint8_t {
   /// loses the lock for a frame (then adaptive re-acquires it).
   learned = 2,
 };
+inline constexpr Choice<ThresholdMode> kThresholdModes[] = {
+    {"adaptive", ThresholdMode::adaptive}, {"otsu", ThresholdMode::otsu}, {"learned", ThresholdMode::learned}};
 
 struct DetectorParams {
   // ---- binarisation ----
@@ -144,6 +147,49 @@ struct DetectorParams {
   double border_margin_px = 1.0;
 };
 
+/// The [detector] keys (key = field name) and their allowed values; fx_px is not a key (it
+/// comes from the camera). validate() and the configuration both use this list.
+template <class V>
+void visit_params(V& v, DetectorParams& p) {
+  v.choice("threshold_mode", p.threshold_mode, kThresholdModes);
+  v.integer("decimate", p.decimate, IntRange{1, 8});  // and a power of two: validate()
+  v.integer("tile_px", p.tile_px, IntRange{2, 64});
+  v.int_array("reach_tiles", p.reach_tiles, IntRange{1, 64});
+  v.integer("min_contrast_dn", p.min_contrast_dn, IntRange{1, 255});
+  v.number("threshold_fraction", p.threshold_fraction, Range{0.05, 0.95, true, true});
+  v.integer("dark_margin_dn", p.dark_margin_dn, IntRange{0, 255});
+  v.number("min_size_px", p.min_size_px, at_least(4.0));
+  v.number("max_size_px", p.max_size_px, at_least(0.0));
+  v.number("max_aspect", p.max_aspect, at_least(1.0));
+  v.number("min_fill", p.min_fill, between(0.0, 1.0));  // below max_fill: validate()
+  v.number("max_fill", p.max_fill, between(0.0, 1.0));
+  v.number("min_depth_dn", p.min_depth_dn, between(0.0, 255.0));
+  v.integer("max_candidates", p.max_candidates, IntRange{1, 1024});
+  v.integer("template_px", p.template_px, IntRange{8, 128});
+  v.number("angle_step_deg", p.angle_step_deg, Range{0.05, 30.0, true, false});
+  v.number("coarse_step_deg", p.coarse_step_deg, Range{0.05, 45.0, true, false});  // >= angle_step_deg
+  v.number("template_blur_px", p.template_blur_px, at_least(0.0));
+  v.number("min_score", p.min_score, Range{0.0, 1.0, true, true});
+  v.integer("min_target_contrast_dn", p.min_target_contrast_dn, IntRange{0, 255});
+  v.number("full_res_seed_below_px", p.full_res_seed_below_px, at_least(0.0));
+  v.number("homography_min_px", p.homography_min_px, at_least(0.0));
+  v.integer("edge_samples", p.edge_samples, IntRange{1, 1000});
+  v.integer("refine_iterations", p.refine_iterations, IntRange{1, 10});
+  v.number("track_roi_scale", p.track_roi_scale, at_least(1.0));
+  v.number("track_motion_gain", p.track_motion_gain, at_least(0.0));
+  v.integer("track_min_dec_px", p.track_min_dec_px, IntRange{8, 10000});
+  v.integer("max_track_decimate", p.max_track_decimate, IntRange{1, 16});
+  v.number("track_size_tolerance", p.track_size_tolerance, at_least(1.0));
+  v.number("grow_factor", p.grow_factor, above(1.0));
+  v.number("thresh_val_px2_per_m", p.thresh_val_px2_per_m, above(0.0));
+  v.number("switch_hysteresis", p.switch_hysteresis, Range{0.0, 1.0, false, true});
+  v.number("size_height_tolerance", p.size_height_tolerance, at_least(0.0));
+  v.number("border_margin_px", p.border_margin_px, at_least(0.0));
+}
+
+/// Throws tvp::ParamError naming the key of the first parameter out of range.
+void validate(const DetectorParams& params);
+
 struct StageTimings {
   double binarise_ms = 0, segment_ms = 0, match_ms = 0, total_ms = 0;
   int candidates = 0;  ///< components that passed the geometric prefilters
@@ -175,7 +221,8 @@ struct Detection {
 
 class Detector {
  public:
-  /// Throws std::invalid_argument naming the parameter when a value is out of range.
+  /// Throws tvp::ParamError (a std::invalid_argument) naming the parameter when a value is
+  /// out of range (validate()), std::invalid_argument for a frame smaller than 16×16 px.
   Detector(const target::TargetSpec& spec, const DetectorParams& params, int width_px,
            int height_px);
 

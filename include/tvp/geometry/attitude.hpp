@@ -4,6 +4,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "tvp/core/params.hpp"
+
 namespace tvp::geometry {
 
 /// ZYX Tait–Bryan attitude of body FRD relative to NED, radians.
@@ -35,6 +37,33 @@ struct Mount {
   /// rotation is applied on the body side: R_bc = R(misalignment) · R_default.
   Eigen::Matrix3d camera_to_body() const noexcept;
 };
+
+/// [mount] as configured, degrees and metres: the misalignment of the camera relative to
+/// the default mount (ZYX angles in body axes) and its lever arm (body FRD).
+struct MountConfig {
+  double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;
+  double lever_arm_x_m = 0.0, lever_arm_y_m = 0.0, lever_arm_z_m = 0.0;
+
+  /// The Mount it describes (degrees converted once, here).
+  Mount mount() const noexcept;
+};
+
+/// The [mount] keys and their allowed values. A misalignment beyond a few degrees means
+/// the default mount is wrong, not misaligned; a lever arm beyond 10 m is a typo.
+template <class V>
+void visit_params(V& v, MountConfig& m) {
+  const Range small_angle = between(-45.0, 45.0);
+  const Range arm = between(-10.0, 10.0);
+  v.number("roll_deg", m.roll_deg, small_angle);
+  v.number("pitch_deg", m.pitch_deg, small_angle);
+  v.number("yaw_deg", m.yaw_deg, between(-180.0, 180.0));
+  v.number("lever_arm_x_m", m.lever_arm_x_m, arm);
+  v.number("lever_arm_y_m", m.lever_arm_y_m, arm);
+  v.number("lever_arm_z_m", m.lever_arm_z_m, arm);
+}
+
+/// Throws tvp::ParamError naming the [mount] key.
+void validate(const MountConfig& config);
 
 /// The default camera-to-body rotation without misalignment.
 Eigen::Matrix3d default_camera_to_body() noexcept;

@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include "tvp/core/params.hpp"
+
 namespace tvp::geometry {
 
 struct Distortion {
@@ -22,6 +24,41 @@ struct Intrinsics {
   Distortion distortion;
 };
 
+struct CameraConfig;
+
+/// [camera] as configured: either an OpenCV calibration file, or resolution + field of
+/// view + distortion (the paper's FOVx/FOVy/u0/v0).
+struct CameraConfig {
+  std::string calibration_file;  ///< "" = the keys below; relative to the configuration file
+  int width_px = 1920;
+  int height_px = 1080;
+  double fov_x_deg = 70.0;
+  double fov_y_deg = 0.0;  ///< 0 = square pixels
+  Distortion distortion;   ///< with the fov keys; a calibration file brings its own
+
+  // Not keys: filled in when the section is read (the configuration's folder is needed).
+  std::string resolved_calibration_path;  ///< calibration_file relative to that folder
+  Intrinsics intrinsics;                  ///< from_config(*this, resolved_calibration_path)
+};
+
+/// The [camera] keys and their allowed values.
+template <class V>
+void visit_params(V& v, CameraConfig& c) {
+  v.text("calibration_file", c.calibration_file);
+  v.integer("width_px", c.width_px, IntRange{1, 100000});
+  v.integer("height_px", c.height_px, IntRange{1, 100000});
+  v.number("fov_x_deg", c.fov_x_deg, Range{0.0, 180.0, true, true});
+  v.number("fov_y_deg", c.fov_y_deg, Range{0.0, 180.0, false, true});
+  v.number("k1", c.distortion.k1, any_number());
+  v.number("k2", c.distortion.k2, any_number());
+  v.number("p1", c.distortion.p1, any_number());
+  v.number("p2", c.distortion.p2, any_number());
+  v.number("k3", c.distortion.k3, any_number());
+}
+
+/// Throws tvp::ParamError naming the [camera] key.
+void validate(const CameraConfig& config);
+
 class CameraModel {
  public:
   /// Throws std::invalid_argument on non-positive size or focal length.
@@ -36,6 +73,11 @@ class CameraModel {
   /// calibration sample: camera_matrix, distortion_coefficients, image_width, image_height).
   /// Throws std::runtime_error naming the file and the missing or malformed node.
   static CameraModel from_opencv_file(const std::string& path);
+
+  /// The camera a [camera] section describes: from_opencv_file(calibration_path) when it
+  /// names a calibration file (calibration_path = calibration_file resolved by the caller),
+  /// else from_fov with its distortion. Degrees are converted here, once.
+  static CameraModel from_config(const CameraConfig& config, const std::string& calibration_path);
 
   const Intrinsics& intrinsics() const noexcept { return k_; }
   int width_px() const noexcept { return k_.width_px; }

@@ -3,6 +3,8 @@
 
 #include <Eigen/Core>
 
+#include "tvp/core/params.hpp"
+
 namespace tvp::geometry {
 
 struct GeodeticPoint {
@@ -10,6 +12,28 @@ struct GeodeticPoint {
   double lon_deg = 0.0;
   double alt_m = 0.0;  ///< ellipsoidal height, WGS84
 };
+
+/// [survey]: the big target's centre (WGS84) and the NED heading of its "up" arrow.
+struct SurveyConfig {
+  double lat_deg = 0.0, lon_deg = 0.0, alt_m = 0.0;
+  double heading_deg = 0.0;
+
+  GeodeticPoint origin() const noexcept { return GeodeticPoint{lat_deg, lon_deg, alt_m}; }
+  /// heading_deg in radians, wrapped to (−π, π].
+  double heading_rad() const noexcept;
+};
+
+/// The [survey] keys and their allowed values.
+template <class V>
+void visit_params(V& v, SurveyConfig& s) {
+  v.number("lat_deg", s.lat_deg, between(-90.0, 90.0));
+  v.number("lon_deg", s.lon_deg, between(-180.0, 180.0));
+  v.number("alt_m", s.alt_m, between(-1000.0, 10000.0));
+  v.number("heading_deg", s.heading_deg, between(-360.0, 360.0));
+}
+
+/// Throws tvp::ParamError naming the [survey] key.
+void validate(const SurveyConfig& config);
 
 /// A local NED frame anchored at a surveyed point (the target's centre). Immutable,
 /// safe to share between threads.

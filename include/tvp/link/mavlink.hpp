@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 
 #include "tvp/core/fix.hpp"
+#include "tvp/core/params.hpp"
 #include "tvp/core/telemetry.hpp"
 #include "tvp/link/time_sync.hpp"
 #include "tvp/link/velocity.hpp"
@@ -32,6 +33,8 @@ enum class LandingTargetMode : std::uint8_t {
   px4_local_ned,       ///< MAV_FRAME_LOCAL_NED, x/y/z = target in the FC's local frame, position_valid = 1
   ardupilot_body_frd,  ///< MAV_FRAME_BODY_FRD, angle_x/angle_y/distance (> 0), x/y/z = target in body axes
 };
+inline constexpr Choice<LandingTargetMode> kLandingTargetModes[] = {
+    {"ardupilot_body_frd", LandingTargetMode::ardupilot_body_frd}, {"px4_local_ned", LandingTargetMode::px4_local_ned}};
 
 /// A WGS84 point; alt is ellipsoidal height (convert with geoid_separation_m where MSL is wanted).
 struct GeoPoint {
@@ -71,7 +74,42 @@ struct MavlinkConfig {
   TimeSyncConfig time_sync{};
 };
 
-/// Throws std::invalid_argument naming the key (outputs.mavlink.<key>).
+/// The `[outputs.mavlink]` keys and their allowed values (the "enabled" key is
+/// OutputsConfig's). A stream is sent once per fix at most, so the camera's frame rate caps
+/// a message rate in practice.
+template <class V>
+void visit_params(V& v, MavlinkConfig& c) {
+  const IntRange mavlink_id{1, 255};
+  const Range rate_hz{0.0, 100.0, true, false};
+  v.integer("system_id", c.system_id, mavlink_id);
+  v.integer("component_id", c.component_id, mavlink_id);
+  v.integer("fc_system_id", c.fc_system_id, mavlink_id);
+  v.integer("fc_component_id", c.fc_component_id, mavlink_id);
+  v.boolean("heartbeat", c.heartbeat);
+  v.number("heartbeat_rate_hz", c.heartbeat_rate_hz, rate_hz);
+  v.boolean("gps_input", c.gps_input);
+  v.number("gps_input_rate_hz", c.gps_input_rate_hz, rate_hz);
+  v.boolean("vision_position", c.vision_position);
+  v.number("vision_position_rate_hz", c.vision_position_rate_hz, rate_hz);
+  v.boolean("landing_target", c.landing_target);
+  v.number("landing_target_rate_hz", c.landing_target_rate_hz, rate_hz);
+  v.choice("landing_target_mode", c.landing_target_mode, kLandingTargetModes);
+  v.integer("gps_id", c.gps_id, IntRange{0, 255});
+  v.integer("satellites", c.satellites, IntRange{0, 255});
+  v.number("geoid_separation_m", c.geoid_separation_m, Range{-200.0, 200.0, true, true});
+  v.number("uere_m", c.uere_m, above(0.0));
+  v.integer("gps_leap_seconds", c.gps_leap_seconds, IntRange{0, 100});
+  v.boolean("send_velocity", c.send_velocity);
+  v.number("velocity_tau_s", c.velocity.tau_s, at_least(0.0));
+  v.number("velocity_max_gap_s", c.velocity.max_gap_s, above(0.0));
+  v.number("unmeasured_angle_variance_rad2", c.unmeasured_angle_variance_rad2, above(0.0));
+  v.duration_ms("timesync_max_rtt_ms", c.time_sync.max_rtt_ns, above(0.0));
+  v.duration_ms("timesync_reset_threshold_ms", c.time_sync.reset_threshold_ns, above(0.0));
+  v.integer("timesync_reset_after_samples", c.time_sync.reset_after_samples, IntRange{1, 1000});
+  v.duration_ms("timesync_window_ms", c.time_sync.one_way_window_ns, above(0.0));
+}
+
+/// Throws tvp::ParamError naming the offending key of [outputs.mavlink].
 void validate(const MavlinkConfig& config);
 
 /// FC streams we ask for with MAV_CMD_SET_MESSAGE_INTERVAL.

@@ -14,6 +14,7 @@
 #include <string_view>
 
 #include "tvp/core/fix.hpp"
+#include "tvp/core/params.hpp"
 #include "tvp/link/velocity.hpp"
 
 namespace tvp::link {
@@ -36,7 +37,26 @@ struct NmeaConfig {
   VelocityConfig velocity{};  ///< ground speed/course in RMC/VTG from consecutive fixes
 };
 
-/// Throws std::invalid_argument naming the offending key (outputs.nmea.<key>).
+/// The `[outputs.nmea]` keys and their allowed values (the "enabled" key is OutputsConfig's).
+template <class V>
+void visit_params(V& v, NmeaConfig& c) {
+  v.text("talker", c.talker);  // two capital letters: validate()
+  v.number("rate_hz", c.rate_hz, between(1.0, 20.0));
+  v.boolean("gga", c.gga);
+  v.boolean("rmc", c.rmc);
+  v.boolean("vtg", c.vtg);
+  v.boolean("gsa", c.gsa);
+  v.boolean("gst", c.gst);
+  v.boolean("hdt", c.hdt);
+  v.integer("satellites", c.satellites, IntRange{0, 99});
+  v.integer("fix_quality", c.fix_quality, IntRange{1, 8});
+  v.number("geoid_separation_m", c.geoid_separation_m, Range{-200.0, 200.0, true, true});
+  v.number("uere_m", c.uere_m, above(0.0));
+  v.number("velocity_tau_s", c.velocity.tau_s, at_least(0.0));
+  v.number("velocity_max_gap_s", c.velocity.max_gap_s, above(0.0));
+}
+
+/// Throws tvp::ParamError naming the offending key of [outputs.nmea].
 void validate(const NmeaConfig& config);
 
 /// Degrees → NMEA "ddmm.mmmmmm" / "dddmm.mmmmmm" (6 decimals of minutes = 1.9 mm) and

@@ -28,6 +28,22 @@ struct OutputsConfig {
   link::MavlinkConfig mavlink_config;
 };
 
+/// [outputs.nmea] and [outputs.mavlink]: "enabled" and each stream's own keys.
+template <class V>
+void visit_params(V& v, OutputsConfig& o) {
+  v.section("nmea", [&](auto& n) {
+    n.boolean("enabled", o.nmea);
+    link::visit_params(n, o.nmea_config);
+  });
+  v.section("mavlink", [&](auto& m) {
+    m.boolean("enabled", o.mavlink);
+    link::visit_params(m, o.mavlink_config);
+  });
+}
+
+/// Throws tvp::ParamError naming the key ("nmea.rate_hz", "mavlink.system_id").
+void validate(const OutputsConfig& config);
+
 /// Receives one complete message (an NMEA epoch or one MAVLink frame).
 class ByteSink {
  public:
@@ -40,7 +56,7 @@ class FixOutputs {
  public:
   /// origin: the target's surveyed point, sent once as SET_GPS_GLOBAL_ORIGIN when
   /// VISION_POSITION_ESTIMATE is enabled (the FC's local frame then is the target's).
-  /// Throws std::invalid_argument (naming the outputs.* key) for invalid settings.
+  /// Throws tvp::ParamError (naming the nmea.* / mavlink.* key) for invalid settings.
   FixOutputs(const OutputsConfig& config, const link::GeoPoint& origin);
 
   /// One fix per frame, valid or not. attitude_at_fix: the FC attitude at the fix's exposure

@@ -11,16 +11,31 @@
 
 #include <opencv2/core/mat.hpp>
 
-#include "tvp/config/config.hpp"
 #include "tvp/core/fix.hpp"
 #include "tvp/core/telemetry.hpp"
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/camera.hpp"
 #include "tvp/geometry/geodesy.hpp"
+#include "tvp/pipeline/params.hpp"
 #include "tvp/pipeline/smoother.hpp"
 #include "tvp/pipeline/telemetry_buffer.hpp"
 
 namespace tvp::pipeline {
+
+/// What the pipeline is built from: one parameter struct per configuration section it
+/// uses (tvp::config::Config reads them from a file and adds the outputs). camera.intrinsics
+/// must be resolved (CameraModel::from_config); detector.fx_px should be the camera's.
+struct PipelineConfig {
+  geometry::CameraConfig camera;
+  geometry::MountConfig mount;
+  target::TargetSpec target;
+  geometry::SurveyConfig survey;
+  detector::DetectorParams detector;
+  TelemetryConfig telemetry;
+  HeightConfig height;
+  SmoothingConfig smoothing;
+  UncertaintyConfig uncertainty;
+};
 
 /// Wall-clock cost of each stage of one frame, milliseconds.
 struct FrameTimings {
@@ -59,7 +74,7 @@ class Pipeline {
  public:
   /// Throws std::invalid_argument when the configuration cannot be used (e.g. a
   /// detector parameter the detector rejects).
-  explicit Pipeline(const config::Config& cfg);
+  explicit Pipeline(const PipelineConfig& cfg);
 
   void push(const AttitudeSample& sample) { telemetry_.push(sample); }
   void push(const HeightSample& sample) { telemetry_.push(sample); }
@@ -73,12 +88,12 @@ class Pipeline {
 
   const TelemetryBuffer& telemetry() const noexcept { return telemetry_; }
   const geometry::CameraModel& camera() const noexcept { return camera_; }
-  const config::Config& config() const noexcept { return cfg_; }
+  const PipelineConfig& config() const noexcept { return cfg_; }
 
  private:
   void measure(const detector::Detection& det, const AttitudeAt& att, const HeightAt& baro);
 
-  config::Config cfg_;
+  PipelineConfig cfg_;
   geometry::CameraModel camera_;
   geometry::Mount mount_;
   geometry::LocalFrame frame_;
@@ -98,7 +113,7 @@ class Pipeline {
 };
 
 /// Smoother and telemetry parameters from the configuration (units converted).
-SmootherParams smoother_params(const config::Config& cfg);
-TelemetryParams telemetry_params(const config::Config& cfg);
+SmootherParams smoother_params(const SmoothingConfig& smoothing);
+TelemetryParams telemetry_params(const TelemetryConfig& telemetry, const HeightConfig& height);
 
 }  // namespace tvp::pipeline

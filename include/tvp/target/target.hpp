@@ -14,6 +14,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "tvp/core/fix.hpp"
+#include "tvp/core/params.hpp"
 
 namespace tvp::target {
 
@@ -22,9 +23,16 @@ struct TargetSpec {             // from config [target]
   double small_size_m = 0.16;   ///< printed side of the small target nested at the centre, metres
 };
 
-/// Throws std::invalid_argument naming the [target] key when the sizes are not positive,
-/// or the small target does not fit inside the big arrow's central dark area
-/// (small_size_m must be <= kMaxNestedRatio * big_size_m).
+/// The [target] keys (key = field name) and their allowed values.
+template <class V>
+void visit_params(V& v, TargetSpec& t) {
+  v.number("big_size_m", t.big_size_m, above(0.0));
+  v.number("small_size_m", t.small_size_m, above(0.0));  // and nested: validate()
+}
+
+/// Throws tvp::ParamError naming the [target] key when the sizes are not positive, or the
+/// small target does not fit inside the big arrow's central dark area (small_size_m must
+/// be <= kMaxNestedRatio * big_size_m).
 void validate(const TargetSpec& spec);
 
 /// Side of the square extent of one target, metres (0 for TargetKind::none).

@@ -1,0 +1,1 @@
+tvp_add_test(test_core_params SOURCES test_params.cpp DEPS tvp::core)
