@@ -13,7 +13,5 @@ set(TVP_STAGES
   serial      # termios serial port (hardware edge)
 )
 foreach(stage IN LISTS TVP_STAGES)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
-    add_subdirectory(${stage})
-  endif()
+  add_subdirectory(${stage})
 endforeach()

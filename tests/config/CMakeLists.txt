@@ -1,6 +1,4 @@
-if(TARGET tvp::config)
-  tvp_add_test(test_config
-    SOURCES test_config.cpp
-    DEPS tvp::config opencv_core)
-  target_compile_definitions(test_config PRIVATE TVP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-endif()
+tvp_add_test(test_config
+  SOURCES test_config.cpp
+  DEPS tvp::config opencv_core)
+target_compile_definitions(test_config PRIVATE TVP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -11,7 +11,7 @@ if(TVP_BUILD_BENCHMARKS)
   find_library(TVP_APRILTAG_LIB apriltag)
   find_library(TVP_APRILTAG_UTILS_LIB apriltag-utils)
   find_path(TVP_APRILTAG_INCLUDE apriltag/apriltag.h)
-  if(TVP_APRILTAG_LIB AND TVP_APRILTAG_UTILS_LIB AND TVP_APRILTAG_INCLUDE AND TARGET tvp::sim)
+  if(TVP_APRILTAG_LIB AND TVP_APRILTAG_UTILS_LIB AND TVP_APRILTAG_INCLUDE)
     add_executable(bench_apriltag bench_apriltag.cpp)
     target_include_directories(bench_apriltag SYSTEM PRIVATE ${TVP_APRILTAG_INCLUDE})
     target_link_libraries(bench_apriltag PRIVATE tvp::detector tvp::sim tvp::geometry opencv_imgproc
@@ -31,15 +31,13 @@ endif()
 
 # Evaluation of the bars on frames from the project's renderer (tvp::sim). The CTest
 # variant is small; the full run is in src/detector/README.md.
-if(TARGET tvp::sim)
-  add_executable(eval_detector eval_detector.cpp)
-  target_link_libraries(eval_detector PRIVATE tvp::detector tvp::sim tvp::geometry opencv_imgcodecs CLI11::CLI11)
-  tvp_target_warnings(eval_detector)
-  # Half-resolution camera (same 70° HFOV) to keep rendering within CTest's budget.
-  add_test(NAME eval_detector_fast
-           COMMAND eval_detector --width-px 960 --height-px 540 --max-size-px 300
-                   --frames 40 --no-target-frames 20 --landing-frames 90 --check)
-  set_tests_properties(eval_detector_fast PROPERTIES LABELS "slow;eval" TIMEOUT 180)
-endif()
+add_executable(eval_detector eval_detector.cpp)
+target_link_libraries(eval_detector PRIVATE tvp::detector tvp::sim tvp::geometry opencv_imgcodecs CLI11::CLI11)
+tvp_target_warnings(eval_detector)
+# Half-resolution camera (same 70° HFOV) to keep rendering within CTest's budget.
+add_test(NAME eval_detector_fast
+         COMMAND eval_detector --width-px 960 --height-px 540 --max-size-px 300
+                 --frames 40 --no-target-frames 20 --landing-frames 90 --check)
+set_tests_properties(eval_detector_fast PROPERTIES LABELS "slow;eval" TIMEOUT 180)
 
 tvp_add_test(test_detector_alloc SOURCES test_detector_alloc.cpp DEPS tvp::detector opencv_imgproc tvp_test_alloc_counter)

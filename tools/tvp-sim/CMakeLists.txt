@@ -1,6 +1,4 @@
-# Reads its camera/mount/target/survey through tvp::config (which needs tvp::detector).
-if(TARGET tvp::config)
-  tvp_add_executable(tvp-sim
-    SOURCES main.cpp
-    DEPS tvp::sim tvp::recording tvp::config CLI11::CLI11 PkgConfig::TOMLPLUSPLUS opencv_core)
-endif()
+# Reads its camera/mount/target/survey through tvp::config.
+tvp_add_executable(tvp-sim
+  SOURCES main.cpp
+  DEPS tvp::sim tvp::recording tvp::config CLI11::CLI11 PkgConfig::TOMLPLUSPLUS opencv_core)
