@@ -8,7 +8,7 @@
 
 #include <array>
 #include <cstdint>
-#include <vector>
+#include <memory>
 
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
@@ -223,8 +223,12 @@ class Detector {
  public:
   /// Throws tvp::ParamError (a std::invalid_argument) naming the parameter when a value is
   /// out of range (validate()), std::invalid_argument for a frame smaller than 16×16 px.
-  Detector(const target::TargetSpec& spec, const DetectorParams& params, int width_px,
-           int height_px);
+  Detector(const target::TargetSpec& spec, const DetectorParams& params, int width_px, int height_px);
+  ~Detector();
+  Detector(const Detector& other);
+  Detector& operator=(const Detector& other);
+  Detector(Detector&& other) noexcept;
+  Detector& operator=(Detector&& other) noexcept;
 
   /// grey: CV_8UC1 frame of the constructor's size (throws std::invalid_argument otherwise).
   /// height_hint_m: current height above the target (<= 0: unknown), used for the
@@ -232,108 +236,15 @@ class Detector {
   const Detection& detect(const cv::Mat& grey, double height_hint_m);
   void reset();  ///< forget the lock and the big/small state
 
-  const DetectorParams& params() const noexcept { return p_; }
+  const DetectorParams& params() const noexcept;
   /// Template k of the bank (rotation k·angle_step_deg) as an 8-bit image, grey outside
   /// the correlation mask; for documentation (tvp-target) and tests.
   cv::Mat template_image(int k) const;
-  int template_count() const noexcept { return n_angles_; }
-
-  // ---- internals exposed for tests and benchmarks ----
-  struct Candidate {
-    Eigen::Vector2d center_px;
-    double size_px = 0, angle_rad = 0, score = 0, white = 0, black = 0;
-    bool nest_visible = false;  ///< bright nested square seen at the centre
-    bool has_corners = false;   ///< corners (and homography) from the perspective refinement
-    /// Unit pattern (side units, y up) → image pixels, when has_corners.
-    Eigen::Matrix3d homography = Eigen::Matrix3d::Identity();
-    Eigen::Vector2d corners[4];  ///< the extent's corners in the image (homography)
-  };
-  /// Verified candidates of the last frame (before classification).
-  int verified_count() const noexcept { return n_verified_; }
-  const Candidate& verified(int i) const { return verified_[static_cast<std::size_t>(i)]; }
+  int template_count() const noexcept;
 
  private:
-  struct Run {
-    std::int32_t row, c0, c1;  // c1 exclusive, decimated coordinates
-    std::int32_t depth;        // Σ (threshold − value) over the run, DN
-    std::int32_t thr;          // threshold at the run's first pixel, DN
-  };
-  struct Component {
-    std::int64_t area = 0;
-    std::int64_t depth = 0;  // Σ (threshold − value), DN
-    int thr = 0;             // binarisation threshold at its first run, DN
-    std::int64_t sx = 0, sy = 0;  // Σ column, Σ row of its pixels (decimated)
-    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // inclusive bbox, decimated
-  };
-
-  void binarise_and_label(const cv::Mat& grey, const cv::Rect& roi, int dec);
-  int find(int i) noexcept;
-  void evaluate_components(const cv::Mat& grey, const cv::Rect& region, int dec, double s_lo, double s_hi);
-  /// The disc of radius rd (px) around c lies inside the image.
-  bool disc_inside(const Eigen::Vector2d& c, double rd) const noexcept;
-  bool refine_candidate(const cv::Mat& grey, Eigen::Vector2d c, double s, Candidate& out);
-  bool seed_full_res(const cv::Mat& grey, int thr, Eigen::Vector2d& c, double& s);
-  bool refine_homography(const cv::Mat& grey, Candidate& cand) const noexcept;
-  bool nest_visible(const cv::Mat& grey, const Eigen::Vector2d& c, double s, double white, double black) const noexcept;
-  bool dark_core_centre(const cv::Mat& grey, Candidate& cand, double& core_size_px) const noexcept;
-  /// How correlate() samples the disc: raw grey levels; soft-binarised against the tile
-  /// thresholds (a shadow edge); or leaving out samples between the black and white
-  /// levels (a shadow band that darkens part of the white margin).
-  enum class Samples : std::uint8_t { raw, local_levels, shadow_robust };
-  void correlate(Candidate& cand, Samples mode) noexcept;
-  double correlate_homography(const Candidate& cand) noexcept;
-  double threshold_at(double x, double y) const noexcept;
-  bool extent_inside(const Eigen::Vector2d& c, double s, double angle, double margin_px) const noexcept;
-  bool corners_inside(const Candidate& cand, double margin_px) const noexcept;
-  double sample_bilinear(const cv::Mat& grey, double x, double y) const noexcept;
-
-  const cv::Mat* frame_ = nullptr;  // frame of the current detect() call
-  target::TargetSpec spec_;
-  DetectorParams p_;
-  int width_ = 0, height_ = 0;
-
-  // Buffers (sized in the constructor).
-  std::vector<std::uint8_t> dec_;   // decimated region, row-major, stride dec_stride_
-  int dec_w_ = 0, dec_h_ = 0;
-  cv::Rect region_;          // search region of the current frame
-  int cur_dec_ = 1, tiles_w_ = 0, tiles_h_ = 0;
-  std::vector<std::uint8_t> tmin_, tmax_, tthr_, tdone_, trmin_, trmax_;  // tile maps
-  std::vector<std::uint8_t> vmin_, vmax_, thr_dark_row_;  // per-row scratch
-  std::vector<std::uint8_t> thr_row_, mask_row_;
-  std::vector<Run> runs_;
-  std::vector<std::int32_t> parent_, row_start_, comp_of_root_;
-  std::vector<Component> comps_;
-  std::vector<std::int32_t> cand_idx_;
-  int n_runs_ = 0, n_comps_ = 0;
-  bool runs_truncated_ = false;
-
-  // Template bank (eq. 3–4): n_angles_ × mask_n_ normalised floats.
-  int n_angles_ = 0, mask_n_ = 0;
-  std::vector<float> mask_u_, mask_v_;  // template pixel centres in units of the side
-  std::vector<float> bank_;
-  std::vector<float> sample_;
-  std::vector<float> keep_;  // 1 = sample used by the shadow-robust correlation
-  std::vector<double> scores_;
-
-  std::vector<std::uint8_t> seed_mask_;  // full-resolution flood-fill window
-  std::vector<std::int32_t> seed_stack_;
-  std::vector<Candidate> verified_;
-  int n_verified_ = 0;
-
-  // Tracking state.
-  bool locked_ = false;
-  bool last_found_ = false;
-  TargetKind last_kind_ = TargetKind::none;
-  Eigen::Vector2d last_c_ = Eigen::Vector2d::Zero(), vel_ = Eigen::Vector2d::Zero();
-  double last_size_ = 0;  // size of last_kind_
-  double last_angle_ = 0;
-  double last_ratio_ = 0;  // eq. 6 ratio of the last detection
-  double last_white_ = 0, last_black_ = 0;
-  double grow_side_ = 0;
-  int frames_since_found_ = 0;
-  bool use_small_ = false;
-
-  Detection det_;
+  struct Impl;  // src/detector/detector.cpp; the steps in src/detector/detector_internal.hpp
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace tvp::detector
