@@ -1,1 +1,1 @@
-tvp_add_library(core SOURCES strings.cpp params.cpp PUBLIC_DEPS Eigen3::Eigen)
+tvp_add_library(core SOURCES strings.cpp params.cpp rotation.cpp PUBLIC_DEPS Eigen3::Eigen)

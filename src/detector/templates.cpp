@@ -5,17 +5,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "detector_internal.hpp"
+#include "tvp/core/rotation.hpp"
 
 namespace tvp::detector::internal {
-namespace {
-
-double wrap_pi(double a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a <= -kPi) a += 2 * kPi;
-  return a;
-}
-
-}  // namespace
 
 TemplateBank::TemplateBank(const DetectorParams& p, const target::TargetSpec& spec)
     : template_px_(p.template_px),

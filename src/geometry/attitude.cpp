@@ -6,24 +6,11 @@
 
 namespace tvp::geometry {
 
-Eigen::Matrix3d body_to_ned(const Attitude& att) noexcept {
-  return (Eigen::AngleAxisd(att.yaw_rad, Eigen::Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(att.pitch_rad, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(att.roll_rad, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
-}
-
 Attitude attitude_from_rotation(const Eigen::Matrix3d& R) noexcept {
   Attitude a;
   a.pitch_rad = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
   a.roll_rad = std::atan2(R(2, 1), R(2, 2));
   a.yaw_rad = wrap_pi(std::atan2(R(1, 0), R(0, 0)));
-  return a;
-}
-
-double wrap_pi(double angle_rad) noexcept {
-  double a = std::remainder(angle_rad, 2.0 * M_PI);  // [−π, π]
-  if (a <= -M_PI) a += 2.0 * M_PI;
   return a;
 }
 

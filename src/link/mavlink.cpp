@@ -15,6 +15,8 @@
 
 #include <common/mavlink.h>
 
+#include "tvp/core/rotation.hpp"
+
 namespace tvp::link {
 
 static_assert(kMavlinkMaxFrameBytes == MAVLINK_MAX_PACKET_LEN);
@@ -39,12 +41,6 @@ std::uint16_t yaw_cdeg(double yaw_rad) noexcept {
   if (deg < 0.0) deg += 360.0;
   const long cd = std::lround(deg * 100.0);
   return static_cast<std::uint16_t>(cd <= 0 || cd >= 36000 ? 36000 : cd);
-}
-
-Eigen::Matrix3d r_nb(double roll, double pitch, double yaw) {
-  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
 }
 
 }  // namespace
@@ -169,7 +165,7 @@ std::size_t MavlinkEncoder::vision_position_estimate(const Fix& fix, std::span<s
   TVP_ENCODE(vision_position_estimate, v);
 }
 
-std::size_t MavlinkEncoder::set_gps_global_origin(const GeoPoint& origin, std::int64_t now_mono_ns,
+std::size_t MavlinkEncoder::set_gps_global_origin(const GeodeticPoint& origin, std::int64_t now_mono_ns,
                                                   std::span<std::uint8_t> out) {
   mavlink_set_gps_global_origin_t o{};
   o.target_system = config_.fc_system_id;
@@ -199,7 +195,7 @@ std::size_t MavlinkEncoder::landing_target(const Fix& fix, const AttitudeSample&
     t.y = static_cast<float>(target_local.y());
     t.z = static_cast<float>(target_local.z());
   } else {
-    const Eigen::Vector3d b = r_nb(att.roll_rad, att.pitch_rad, att.yaw_rad).transpose() * target_from_uav_ned;
+    const Eigen::Vector3d b = body_to_ned(att.roll_rad, att.pitch_rad, att.yaw_rad).transpose() * target_from_uav_ned;
     const double distance = b.norm();
     if (!(distance > 0.0) || !(b.z() > 0.0)) return 0;  // target not below the UAV
     t.frame = MAV_FRAME_BODY_FRD;

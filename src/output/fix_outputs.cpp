@@ -20,7 +20,7 @@ void validate(const OutputsConfig& config) {
   }
 }
 
-FixOutputs::FixOutputs(const OutputsConfig& config, const link::GeoPoint& origin)
+FixOutputs::FixOutputs(const OutputsConfig& config, const GeodeticPoint& origin)
     : config_((validate(config), config)),
       origin_(origin),
       nmea_(config.nmea_config),

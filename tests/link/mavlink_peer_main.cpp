@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   const std::int64_t utc_ns = inum(14);
   const tvp::AttitudeSample att{fix.t_ns, deg(num(15)), deg(num(16)), deg(num(17))};
   const Eigen::Vector3d local(num(18), num(19), num(20));
-  const tvp::link::GeoPoint origin{num(21), num(22), num(23)};
+  const tvp::GeodeticPoint origin{num(21), num(22), num(23)};
 
   tvp::link::MavlinkConfig cfg;
   cfg.geoid_separation_m = num(24);

@@ -147,7 +147,7 @@ TEST(MavlinkEncoder, FramesAreValidMavlink2) {
   append(s, [&](auto out) { return enc.heartbeat(true, out); });
   append(s, [&](auto out) { return enc.gps_input(f, std::nullopt, out); });
   append(s, [&](auto out) { return enc.vision_position_estimate(f, out); });
-  append(s, [&](auto out) { return enc.set_gps_global_origin(GeoPoint{48, 11, 470}, 5, out); });
+  append(s, [&](auto out) { return enc.set_gps_global_origin(GeodeticPoint{48, 11, 470}, 5, out); });
   append(s, [&](auto out) { return enc.landing_target(f, AttitudeSample{}, std::nullopt, out); });
   append(s, [&](auto out) { return enc.timesync_request(1, out); });
   append(s, [&](auto out) { return enc.set_message_interval(FcStream::attitude, 50, out); });

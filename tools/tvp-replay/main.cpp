@@ -303,7 +303,7 @@ int run(const Options& o) {
   // The bytes the daemon would send to the flight controller ([outputs]). A replay has no
   // FC clock or local position: NMEA time fields are empty (marked invalid) as in the
   // daemon before SYSTEM_TIME arrives, and PX4-mode LANDING_TARGET is not sent.
-  tvp::output::FixOutputs fc_outputs(cfg.outputs, tvp::link::GeoPoint{cfg.survey.lat_deg, cfg.survey.lon_deg, cfg.survey.alt_m});
+  tvp::output::FixOutputs fc_outputs(cfg.outputs, cfg.survey.origin());
   std::optional<FileSink> nmea_sink, mavlink_sink;
   if (cfg.outputs.nmea) nmea_sink.emplace(out.staged("nmea.txt"));
   if (cfg.outputs.mavlink) mavlink_sink.emplace(out.staged("mavlink.bin"));

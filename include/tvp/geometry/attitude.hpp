@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include "tvp/core/params.hpp"
+#include "tvp/core/rotation.hpp"
 
 namespace tvp::geometry {
 
@@ -15,14 +16,18 @@ struct Attitude {
   double yaw_rad = 0.0;
 };
 
-/// R_nb = Rz(yaw) · Ry(pitch) · Rx(roll), active rotations: v_ned = R_nb · v_body.
-Eigen::Matrix3d body_to_ned(const Attitude& att) noexcept;
+/// R_nb = Rz(yaw) · Ry(pitch) · Rx(roll), active rotations: v_ned = R_nb · v_body
+/// (tvp::body_to_ned of the three angles).
+inline Eigen::Matrix3d body_to_ned(const Attitude& att) noexcept {
+  return tvp::body_to_ned(att.roll_rad, att.pitch_rad, att.yaw_rad);
+}
 
 /// Inverse of body_to_ned for a proper rotation; yaw in (−π, π].
 Attitude attitude_from_rotation(const Eigen::Matrix3d& R_nb) noexcept;
 
-/// Wraps an angle to (−π, π].
-double wrap_pi(double angle_rad) noexcept;
+/// Wraps an angle to (−π, π]: tvp::wrap_pi (tvp/core/rotation.hpp), also spelled
+/// geometry::wrap_pi for this stage's callers.
+using tvp::wrap_pi;
 
 /// How the camera sits on the body.
 struct Mount {

@@ -3,15 +3,13 @@
 
 #include <Eigen/Core>
 
+#include "tvp/core/geodetic.hpp"
 #include "tvp/core/params.hpp"
 
 namespace tvp::geometry {
 
-struct GeodeticPoint {
-  double lat_deg = 0.0;
-  double lon_deg = 0.0;
-  double alt_m = 0.0;  ///< ellipsoidal height, WGS84
-};
+/// tvp::GeodeticPoint (tvp/core/geodetic.hpp), also spelled geometry::GeodeticPoint.
+using tvp::GeodeticPoint;
 
 /// [survey]: the big target's centre (WGS84) and the NED heading of its "up" arrow.
 struct SurveyConfig {

@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 
 #include "tvp/core/fix.hpp"
+#include "tvp/core/geodetic.hpp"
 #include "tvp/core/params.hpp"
 #include "tvp/core/telemetry.hpp"
 #include "tvp/link/time_sync.hpp"
@@ -35,13 +36,6 @@ enum class LandingTargetMode : std::uint8_t {
 };
 inline constexpr Choice<LandingTargetMode> kLandingTargetModes[] = {
     {"ardupilot_body_frd", LandingTargetMode::ardupilot_body_frd}, {"px4_local_ned", LandingTargetMode::px4_local_ned}};
-
-/// A WGS84 point; alt is ellipsoidal height (convert with geoid_separation_m where MSL is wanted).
-struct GeoPoint {
-  double lat_deg = 0.0;
-  double lon_deg = 0.0;
-  double alt_m = 0.0;
-};
 
 /// `[outputs.mavlink]` settings.
 struct MavlinkConfig {
@@ -144,7 +138,7 @@ class MavlinkEncoder {
   std::size_t vision_position_estimate(const Fix& fix, std::span<std::uint8_t> out);
 
   /// SET_GPS_GLOBAL_ORIGIN (altitude sent as MSL = alt_m − geoid_separation_m).
-  std::size_t set_gps_global_origin(const GeoPoint& origin, std::int64_t now_mono_ns, std::span<std::uint8_t> out);
+  std::size_t set_gps_global_origin(const GeodeticPoint& origin, std::int64_t now_mono_ns, std::span<std::uint8_t> out);
 
   /// LANDING_TARGET. attitude_at_fix: FC attitude interpolated to the fix's exposure time
   /// (needed to turn the NED offset into body axes for ardupilot_body_frd).

@@ -57,7 +57,7 @@ class FixOutputs {
   /// origin: the target's surveyed point, sent once as SET_GPS_GLOBAL_ORIGIN when
   /// VISION_POSITION_ESTIMATE is enabled (the FC's local frame then is the target's).
   /// Throws tvp::ParamError (naming the nmea.* / mavlink.* key) for invalid settings.
-  FixOutputs(const OutputsConfig& config, const link::GeoPoint& origin);
+  FixOutputs(const OutputsConfig& config, const GeodeticPoint& origin);
 
   /// One fix per frame, valid or not. attitude_at_fix: the FC attitude at the fix's exposure
   /// time (LANDING_TARGET in body axes); utc_ns: UTC of the exposure time if the FC told us
@@ -79,7 +79,7 @@ class FixOutputs {
   void emit_mavlink(std::size_t n, ByteSink* sink);
 
   OutputsConfig config_;
-  link::GeoPoint origin_;
+  GeodeticPoint origin_;
   link::NmeaEncoder nmea_;
   link::MavlinkEncoder mavlink_;
   link::RateGate nmea_gate_;
