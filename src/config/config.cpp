@@ -190,6 +190,24 @@ Config defaults() {
   return cfg;
 }
 
+std::string to_toml(const Config& cfg, const std::vector<std::string>& sections) {
+  const std::vector<std::string> known = section_names(false);
+  Config copy = cfg;  // the key lists take the fields by reference
+  std::string out;
+  for (const std::string& wanted : sections) {
+    if (std::find(known.begin(), known.end(), wanted) == known.end()) {
+      throw ConfigError("to_toml: unknown section [" + wanted + "] (known sections: " + joined(known) + ")");
+    }
+    for_each_section(copy, [&](const char* name, auto& params) {
+      if (wanted != name) return;
+      TomlWriter w(name);
+      visit_params(w, params);
+      out += (out.empty() ? "" : "\n") + w.str();
+    });
+  }
+  return out;
+}
+
 Config load_string(const std::string& text, const std::string& name, const std::string& base_dir,
                    const std::vector<Override>& overrides) {
   return parse_text(text, name, base_dir, overrides);

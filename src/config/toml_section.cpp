@@ -1,5 +1,7 @@
 #include "tvp/config/toml_section.hpp"
 
+#include <charconv>
+#include <cstdio>
 #include <sstream>
 
 namespace tvp::config {
@@ -170,6 +172,40 @@ void TomlSection::finish() const {
       fail(k.str(), &v, "unknown key (known keys: " + list + ")");
     }
   }
+}
+
+void TomlWriter::number(const char* key, double value, const Range&) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, value);
+  std::string s(buf, r.ptr);
+  // A TOML float needs a fraction or an exponent ("70" would read back as an integer).
+  if (s.find_first_of(".en") == std::string::npos) s += ".0";
+  line(key, s);
+}
+
+void TomlWriter::text(const char* key, const std::string& value) {
+  std::string s = "\"";
+  for (const char ch : value) {
+    switch (ch) {
+      case '"': s += "\\\""; break;
+      case '\\': s += "\\\\"; break;
+      case '\n': s += "\\n"; break;
+      case '\t': s += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(ch) < 0x20) {
+          char esc[8];
+          std::snprintf(esc, sizeof esc, "\\u%04x", static_cast<unsigned>(ch));
+          s += esc;
+        } else {
+          s += ch;
+        }
+    }
+  }
+  line(key, s + "\"");
+}
+
+void TomlWriter::duration_ms(const char* key, std::int64_t ns, const Range& allowed_ms) {
+  number(key, static_cast<double>(ns) / kNsPerMs, allowed_ms);
 }
 
 }  // namespace tvp::config

@@ -436,6 +436,32 @@ TEST(Config, NestedStageErrorsNameTheNestedSection) {
   EXPECT_EQ(c.outputs.mavlink_config.time_sync.one_way_window_ns, 2'500'000);
 }
 
+TEST(Config, WrittenSectionsReadBackToTheSameValues) {
+  const Config c = load_string(
+      "[camera]\nwidth_px = 640\nheight_px = 360\nfov_x_deg = 69.123456789012345\nk1 = -0.1\n"
+      "[mount]\nroll_deg = 0.5\nlever_arm_z_m = 0.1\n[survey]\nlat_deg = 47.123456789012345\nheading_deg = 30\n"
+      "[detector]\nthreshold_mode = \"otsu\"\nreach_tiles = [2, 4, 8]\n[telemetry]\nyaw_source = \"telemetry\"\n"
+      "[outputs.nmea]\ntalker = \"GN\"\n[outputs.mavlink]\ntimesync_window_ms = 2.5\nlanding_target_mode = \"px4_local_ned\"\n",
+      "t.toml", "");
+  const std::vector<std::string> all = {"camera",    "mount",  "target",    "survey",      "detector",
+                                        "telemetry", "height", "smoothing", "uncertainty", "outputs"};
+  const std::string text = to_toml(c, all);
+  const Config back = load_string(text, "written.toml", "");
+  EXPECT_EQ(to_toml(back, all), text);
+  EXPECT_EQ(back.camera.fov_x_deg, c.camera.fov_x_deg);  // exact, not rounded to a few decimals
+  EXPECT_EQ(back.survey.lat_deg, c.survey.lat_deg);
+  EXPECT_EQ(back.camera.distortion.k1, -0.1);
+  EXPECT_EQ(back.detector.threshold_mode, detector::ThresholdMode::otsu);
+  EXPECT_EQ(back.detector.reach_tiles, (std::array<int, 3>{2, 4, 8}));
+  EXPECT_EQ(back.telemetry.yaw_source, pipeline::YawSource::telemetry);
+  EXPECT_EQ(back.outputs.nmea_config.talker, "GN");
+  EXPECT_EQ(back.outputs.mavlink_config.time_sync.one_way_window_ns, 2'500'000);
+  EXPECT_EQ(back.outputs.mavlink_config.landing_target_mode, link::LandingTargetMode::px4_local_ned);
+  EXPECT_EQ(text.rfind("[camera]\ncalibration_file = \"\"\nwidth_px = 640\n", 0), 0u) << text;
+  EXPECT_NE(text.find("\n[outputs.nmea]\nenabled = true\ntalker = \"GN\"\n"), std::string::npos) << text;
+  EXPECT_THROW((void)to_toml(c, {"outputs.nmea"}), ConfigError);
+}
+
 TEST(Config, MissingFile) {
   EXPECT_THROW((void)load_file("/nonexistent/tvpd.toml"), ConfigError);
 }

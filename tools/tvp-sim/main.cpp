@@ -29,7 +29,6 @@
 namespace {
 
 namespace fs = std::filesystem;
-using tvp::recording::append_fixed;
 
 struct Args {
   std::string scenario = "hover";
@@ -61,44 +60,20 @@ struct Args {
   int max_supersample = 8;
 };
 
-std::string number(double v, int decimals = 9) {
-  std::string s;
-  append_fixed(s, v, decimals);
-  return s;
-}
-
-// The four sections tvp-sim rendered with, in config/tvpd.toml's schema and key names,
-// then every other section of the input file unchanged (toml++'s formatting).
+// The four sections tvp-sim rendered with ([camera] naming the calibration file copied into
+// the recording, if any, and its image size), written by the configuration library from
+// the stages' own key lists; then every other section of the input file unchanged
+// (toml++'s formatting).
 std::string recording_config_text(const tvp::config::Config& cfg, const std::string& calibration_name,
                                   const std::string& input_path, const Args& a) {
   std::ostringstream o;
   o << "# Written by tvp-sim: the configuration this flight was rendered with.\n"
     << "# scenario = " << a.scenario << ", seed = " << a.seed << ", noise-model = " << a.noise_model << "\n\n";
-  const auto& c = cfg.camera;
-  o << "[camera]\n";
-  o << "calibration_file = \"" << calibration_name << "\"\n";
-  o << "width_px = " << c.intrinsics.width_px << "\n";
-  o << "height_px = " << c.intrinsics.height_px << "\n";
-  o << "fov_x_deg = " << number(c.fov_x_deg) << "\n";
-  o << "fov_y_deg = " << number(c.fov_y_deg) << "\n";
-  o << "k1 = " << number(c.distortion.k1, 12) << "\n";
-  o << "k2 = " << number(c.distortion.k2, 12) << "\n";
-  o << "p1 = " << number(c.distortion.p1, 12) << "\n";
-  o << "p2 = " << number(c.distortion.p2, 12) << "\n";
-  o << "k3 = " << number(c.distortion.k3, 12) << "\n\n";
-  const auto& m = cfg.mount;
-  o << "[mount]\n";
-  o << "roll_deg = " << number(m.roll_deg) << "\npitch_deg = " << number(m.pitch_deg) << "\nyaw_deg = "
-    << number(m.yaw_deg) << "\n";
-  o << "lever_arm_x_m = " << number(m.lever_arm_x_m) << "\nlever_arm_y_m = " << number(m.lever_arm_y_m)
-    << "\nlever_arm_z_m = " << number(m.lever_arm_z_m) << "\n\n";
-  o << "[target]\n";
-  o << "big_size_m = " << number(cfg.target.big_size_m) << "\nsmall_size_m = " << number(cfg.target.small_size_m)
-    << "\n\n";
-  const auto& s = cfg.survey;
-  o << "[survey]\n";
-  o << "lat_deg = " << number(s.lat_deg, 10) << "\nlon_deg = " << number(s.lon_deg, 10) << "\nalt_m = "
-    << number(s.alt_m, 6) << "\nheading_deg = " << number(s.heading_deg) << "\n";
+  tvp::config::Config rendered = cfg;
+  rendered.camera.calibration_file = calibration_name;
+  rendered.camera.width_px = cfg.camera.intrinsics.width_px;
+  rendered.camera.height_px = cfg.camera.intrinsics.height_px;
+  o << tvp::config::to_toml(rendered, {"camera", "mount", "target", "survey"});
   if (!input_path.empty()) {
     const toml::table in = toml::parse_file(input_path);
     for (auto&& [key, node] : in) {

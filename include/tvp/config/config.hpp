@@ -48,4 +48,9 @@ Config load_string(const std::string& text, const std::string& name, const std::
 /// All defaults (the values tvpd.toml documents).
 Config defaults();
 
+/// The named sections ("camera", "outputs", …; top-level names, in this order) as TOML,
+/// every key of each, separated by blank lines; load_string of the text gives back the
+/// same values. Throws ConfigError for a name that is not a section.
+std::string to_toml(const Config& cfg, const std::vector<std::string>& sections);
+
 }  // namespace tvp::config

@@ -11,7 +11,8 @@
 // stage accepts), records it as known, and leaves the field's default otherwise. finish()
 // turns every key that was not read into an error (a typo must not silently keep a
 // default); check() runs the stage's validate() and puts file, line and key in front of
-// its ParamError.
+// its ParamError. TomlWriter is the writing visitor of the same list (config::to_toml:
+// tvp-sim writes the sections it rendered with into a recording's config.toml).
 //
 // How a section is added (the daemon's [capture], [recording], the serial keys of
 // [outputs.*]): the stage declares a plain parameter struct, its visit_params() and its
@@ -135,6 +136,50 @@ class TomlSection {
   std::string name_;
   const toml::table* tbl_ = nullptr;
   std::vector<std::string> known_;
+};
+
+/// Writes one section's keys as TOML ("[name]", then "key = value" per key of the stage's
+/// list, nested tables after them). Numbers are written in their shortest form that reads
+/// back to the same double.
+class TomlWriter {
+ public:
+  explicit TomlWriter(std::string name) : name_(std::move(name)) {}
+
+  // ---- the visitor methods of tvp/core/params.hpp ----
+  void number(const char* key, double value, const Range&);
+  template <class T>
+  void integer(const char* key, T value, const IntRange&) {
+    line(key, std::to_string(static_cast<long long>(value)));
+  }
+  void boolean(const char* key, bool value) { line(key, value ? "true" : "false"); }
+  void text(const char* key, const std::string& value);
+  template <std::size_t N>
+  void int_array(const char* key, const std::array<int, N>& value, const IntRange&) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < N; ++i) s += (i == 0 ? "" : ", ") + std::to_string(value[i]);
+    line(key, s + "]");
+  }
+  template <class E, std::size_t N>
+  void choice(const char* key, E value, const Choice<E> (&choices)[N]) {
+    text(key, std::string(choice_name(choices, value)));
+  }
+  void duration_ms(const char* key, std::int64_t ns, const Range& allowed_ms);
+  template <class F>
+  void section(const char* key, F&& fn) {
+    TomlWriter sub(name_ + "." + key);
+    fn(sub);
+    nested_ += "\n" + sub.str();
+  }
+
+  /// The section's text, ending in a newline.
+  std::string str() const { return "[" + name_ + "]\n" + body_ + nested_; }
+
+ private:
+  void line(const char* key, const std::string& value) { body_ += std::string(key) + " = " + value + "\n"; }
+
+  std::string name_;
+  std::string body_;
+  std::string nested_;
 };
 
 }  // namespace tvp::config
