@@ -126,7 +126,7 @@ const Detection& Detector::Impl::detect(const cv::Mat& grey, double height_hint_
     const internal::Candidate& cd = verified[static_cast<std::size_t>(choice.chosen)];
     det.found = true;
     det.target = choice.kind;
-    det.center_px = cd.centre_px;
+    det.centre_px = cd.centre_px;
     det.angle_rad = cd.angle_rad;
     det.size_px = cd.size_px;
     det.area_px2 = cd.size_px * cd.size_px;

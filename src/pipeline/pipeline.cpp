@@ -78,7 +78,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   geometry::Attitude a = att.attitude;
   // The target's angle gives the heading from roll and pitch alone (§3.2.6); with
   // yaw_source = vision it also replaces the compass in the ray rotation.
-  raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.center_px, det.angle_rad, target_heading_rad_);
+  raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.centre_px, det.angle_rad, target_heading_rad_);
   raw.yaw_valid = std::isfinite(raw.yaw_rad);
   raw.sigma_yaw_rad = std::hypot(cfg_.uncertainty.target_angle_deg_px / std::max(det.size_px, 1.0),
                                  cfg_.uncertainty.mount_deg) *
@@ -89,7 +89,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   // relative error of σ_size / size — better below ~40 m with the default target.
   std::optional<double> vision_h;
   if (det.size_px >= cfg_.height.vision_min_size_px) {
-    vision_h = geometry::vision_height(camera_, mount_, a, det.center_px, det.size_px,
+    vision_h = geometry::vision_height(camera_, mount_, a, det.centre_px, det.size_px,
                                        target::side_m(cfg_.target, det.target));
   }
   double sigma_height_m = 0.0;
@@ -107,7 +107,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
     return;
   }
 
-  const geometry::LocateInput in{det.center_px, a, raw.height_m};
+  const geometry::LocateInput in{det.centre_px, a, raw.height_m};
   const auto loc = geometry::locate(camera_, mount_, in);
   if (!loc) {
     raw.status = FixStatus::geometry;

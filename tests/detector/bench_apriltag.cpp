@@ -38,7 +38,7 @@ constexpr int kW = 1920, kH = 1080;
 
 struct Frame {
   cv::Mat ours, tag;
-  Eigen::Vector2d center_px;
+  Eigen::Vector2d centre_px;
   double size_px = 0;
 };
 
@@ -149,7 +149,7 @@ void make_frames() {
     Frame f;
     finish(lin_ours, k, 100 + static_cast<std::uint64_t>(i), f.ours);
     finish(lin_tag, k, 100 + static_cast<std::uint64_t>(i), f.tag);
-    f.center_px = *c;
+    f.centre_px = *c;
     f.size_px = side_img;
     frames().push_back(std::move(f));
   }
@@ -182,7 +182,7 @@ void BM_Tvp(benchmark::State& state) {
     det.reset();
     const auto& d = det.detect(f.ours, -1.0);
     ++n;
-    const bool hit = d.found && (d.center_px - f.center_px).norm() < std::max(3.0, 0.1 * f.size_px);
+    const bool hit = d.found && (d.centre_px - f.centre_px).norm() < std::max(3.0, 0.1 * f.size_px);
     ok += hit;
     bins.add(f.size_px, hit);
   }
@@ -210,7 +210,7 @@ void BM_AprilTag(benchmark::State& state) {
       zarray_get(dets, k, &d);
       // The tag's centre c is in OpenCV pixel convention (0,0 = top-left pixel centre).
       const Eigen::Vector2d c(d->c[0], d->c[1]);
-      hit = hit || (d->id == 0 && (c - f.center_px).norm() < std::max(3.0, 0.1 * f.size_px));
+      hit = hit || (d->id == 0 && (c - f.centre_px).norm() < std::max(3.0, 0.1 * f.size_px));
     }
     apriltag_detections_destroy(dets);
     ++n;

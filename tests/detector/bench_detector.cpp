@@ -27,7 +27,7 @@ void BM_FullFrame(benchmark::State& state) {
     match += d.timings.match_ms;
     state.counters["comps"] = d.timings.components;
     state.counters["cands"] = d.timings.candidates;
-    benchmark::DoNotOptimize(d.center_px);
+    benchmark::DoNotOptimize(d.centre_px);
   }
   state.counters["found"] = benchmark::Counter(found, benchmark::Counter::kAvgIterations);
   state.counters["bin_ms"] = benchmark::Counter(bin, benchmark::Counter::kAvgIterations);
@@ -50,7 +50,7 @@ void BM_Tracked(benchmark::State& state) {
     state.counters["cands"] = d.timings.candidates;
     state.counters["dec"] = d.timings.decimation;
     state.counters["region_px"] = d.search_region.area();
-    benchmark::DoNotOptimize(d.center_px);
+    benchmark::DoNotOptimize(d.centre_px);
   }
   state.counters["found"] = benchmark::Counter(found, benchmark::Counter::kAvgIterations);
   state.counters["tracking"] = benchmark::Counter(tracking, benchmark::Counter::kAvgIterations);

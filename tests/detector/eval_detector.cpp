@@ -56,7 +56,7 @@ double wrap(double a) {
 
 struct Truth {
   bool ok = false;
-  Eigen::Vector2d center_px;
+  Eigen::Vector2d centre_px;
   double angle_rad = 0;
   double size_px = 0;       // apparent side of the evaluated target (sqrt of projected area)
   bool fully_inside = false;  // the evaluated target's extent is inside the image
@@ -73,7 +73,7 @@ Truth truth_for(const geo::CameraModel& cam, const geo::Mount& mount, const sim:
   const auto c = proj(0, 0);
   const auto up = proj(0, 0.01 * side_m);
   if (!c || !up) return t;
-  t.center_px = *c;
+  t.centre_px = *c;
   const Eigen::Vector2d d = *up - *c;
   t.angle_rad = std::atan2(d.x(), -d.y());
   // Projected area of the square extent (shoelace over its outline), and inside test.
@@ -191,7 +191,7 @@ int main(int argc, char** argv) {
       det.reset();
       const auto& d = det.detect(img, -pose.uav_from_target_ned_m.z());
       const TargetKind want = small ? TargetKind::small : TargetKind::big;
-      const double ce = (d.center_px - t.center_px).norm();
+      const double ce = (d.centre_px - t.centre_px).norm();
       const bool ok = d.found && d.target == want && ce < std::max(3.0, 0.1 * t.size_px);
       ++n_eval;
       int b = 0;
@@ -213,7 +213,7 @@ int main(int argc, char** argv) {
         if (verbose) std::printf("  miss: %s size %.1f blur %.1f found %d kind %d c_err %.2f score %.3f\n", small ? "small" : "big",
                     t.size_px, blur, d.found, static_cast<int>(d.target), ce, d.score);
         if (verbose) {
-          std::printf("        truth %.2f %.2f h %.3f\n", t.center_px.x(), t.center_px.y(), -pose.uav_from_target_ned_m.z());
+          std::printf("        truth %.2f %.2f h %.3f\n", t.centre_px.x(), t.centre_px.y(), -pose.uav_from_target_ned_m.z());
         }
       }
     }
@@ -265,8 +265,8 @@ int main(int argc, char** argv) {
         ++false_det;
         if (!dump_dir.empty()) cv::imwrite(dump_dir + "/false_" + std::to_string(i) + ".png", img);
         if (verbose) {
-          std::printf("  false: h %.1f at %.1f,%.1f size %.1f score %.3f W %.0f K %.0f\n", h, d.center_px.x(),
-                      d.center_px.y(), d.size_px, d.score, d.white_dn, d.black_dn);
+          std::printf("  false: h %.1f at %.1f,%.1f size %.1f score %.3f W %.0f K %.0f\n", h, d.centre_px.x(),
+                      d.centre_px.y(), d.size_px, d.score, d.white_dn, d.black_dn);
         }
       }
     }
@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
         const bool want_big = big_ok && ratio < 0.98 * down;
         ok = (d.target == TargetKind::small && !want_big) || (d.target == TargetKind::big && !want_small);
         const Truth& tt = d.target == TargetKind::small ? ts_ : tb;
-        ok = ok && tt.ok && (d.center_px - tt.center_px).norm() < std::max(3.0, 0.1 * tt.size_px);
+        ok = ok && tt.ok && (d.centre_px - tt.centre_px).norm() < std::max(3.0, 0.1 * tt.size_px);
         if (prev != TargetKind::none && d.target != prev) ++switches;
         prev = d.target;
       } else if (!ts_.ok || !ts_.fully_inside) {

@@ -17,7 +17,7 @@
 namespace tvp::testing {
 
 struct SynthTarget {
-  Eigen::Vector2d center_px{960, 540};
+  Eigen::Vector2d centre_px{960, 540};
   double size_px = 100;     ///< side of the big target's extent, px
   double angle_rad = 0;     ///< "up" arrow from image up towards image right
   double tilt_rad = 0;      ///< foreshortening along the image x axis (1/cos-free approx.)
@@ -80,10 +80,10 @@ inline void render_synth(cv::Mat& img, const tvp::target::TargetSpec& spec, cons
     const double ct = std::cos(t.angle_rad), st = std::sin(t.angle_rad);
     const Eigen::Vector2d r_hat(ct, st), u_hat(st, -ct);
     const double half = 0.75 * t.size_px * (1 + std::abs(t.perspective)) + 4;
-    const int x0 = std::max(0, static_cast<int>(t.center_px.x() - half));
-    const int x1 = std::min(w - 1, static_cast<int>(t.center_px.x() + half));
-    const int y0 = std::max(0, static_cast<int>(t.center_px.y() - half));
-    const int y1 = std::min(h - 1, static_cast<int>(t.center_px.y() + half));
+    const int x0 = std::max(0, static_cast<int>(t.centre_px.x() - half));
+    const int x1 = std::min(w - 1, static_cast<int>(t.centre_px.x() + half));
+    const int y0 = std::max(0, static_cast<int>(t.centre_px.y() - half));
+    const int y1 = std::min(h - 1, static_cast<int>(t.centre_px.y() + half));
     const int ss = t.size_px < 120 ? 4 : 2;
     const double cos_tilt = std::cos(t.tilt_rad);
     for (int y = y0; y <= y1; ++y) {
@@ -93,7 +93,7 @@ inline void render_synth(cv::Mat& img, const tvp::target::TargetSpec& spec, cons
         int cnt = 0;
         for (int a = 0; a < ss; ++a) {
           for (int b = 0; b < ss; ++b) {
-            Eigen::Vector2d d(x + (b + 0.5) / ss - 0.5 - t.center_px.x(), y + (a + 0.5) / ss - 0.5 - t.center_px.y());
+            Eigen::Vector2d d(x + (b + 0.5) / ss - 0.5 - t.centre_px.x(), y + (a + 0.5) / ss - 0.5 - t.centre_px.y());
             d.x() /= cos_tilt;  // image x compressed by cos(tilt)
             // Projective: image scale grows with image x (nearer side bigger).
             const double k = 1.0 + t.perspective * d.x() / t.size_px;
@@ -152,7 +152,7 @@ inline cv::Mat make_bench_frame(int width_px, int height_px, double size_px) {
   cv::Mat img(height_px, width_px, CV_8UC1);
   SynthTarget t;
   t.size_px = size_px;
-  t.center_px = {0.37 * width_px, 0.41 * height_px};
+  t.centre_px = {0.37 * width_px, 0.41 * height_px};
   t.angle_rad = 0.7;
   SynthScene sc;
   sc.distractors = true;

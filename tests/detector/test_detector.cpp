@@ -49,7 +49,7 @@ TEST(Detector, FindsTargetsFrom10To300PxAtAllRotationsWithBlurAndNoise) {
       SynthTarget t;
       t.size_px = size;
       t.angle_rad = (2 * U(rng) - 1) * kPi;
-      t.center_px = {w / 2 + (U(rng) - 0.5) * (w - 1.5 * size) * 0.8, h / 2 + (U(rng) - 0.5) * (h - 1.5 * size) * 0.8};
+      t.centre_px = {w / 2 + (U(rng) - 0.5) * (w - 1.5 * size) * 0.8, h / 2 + (U(rng) - 0.5) * (h - 1.5 * size) * 0.8};
       SynthScene sc;
       sc.seed = 100 + static_cast<std::uint64_t>(k + 10 * size);
       sc.blur_px = 3 * U(rng);
@@ -59,9 +59,9 @@ TEST(Detector, FindsTargetsFrom10To300PxAtAllRotationsWithBlurAndNoise) {
       const auto& d = det.detect(img, 0);
       ++total;
       EXPECT_EQ(d.mode, SearchMode::full);
-      if (d.found && (d.center_px - t.center_px).norm() < 2.0) {
+      if (d.found && (d.centre_px - t.centre_px).norm() < 2.0) {
         ++found;
-        c_err.push_back((d.center_px - t.center_px).norm());
+        c_err.push_back((d.centre_px - t.centre_px).norm());
         a_err.push_back(std::abs(angle_diff(d.angle_rad, t.angle_rad)));
         EXPECT_NEAR(d.size_px, size, 0.15 * size);
         EXPECT_GE(d.score, DetectorParams{}.min_score);
@@ -101,7 +101,7 @@ TEST(Detector, RobustToShadowAcrossTargetAndGainChange) {
     for (bool shadow : {false, true}) {
       SynthTarget t;
       t.size_px = 90;
-      t.center_px = {320, 240};  // the shadow edge runs through the centre
+      t.centre_px = {320, 240};  // the shadow edge runs through the centre
       t.angle_rad = 0.3;
       SynthScene sc;
       sc.shadow = shadow;
@@ -109,7 +109,7 @@ TEST(Detector, RobustToShadowAcrossTargetAndGainChange) {
       render_synth(img, spec, t, sc);
       const auto& d = det.detect(img, 0);
       EXPECT_TRUE(d.found) << "gain " << gain << " shadow " << shadow << " mode " << static_cast<int>(d.mode);
-      EXPECT_LT((d.center_px - t.center_px).norm(), 1.0) << "gain " << gain << " shadow " << shadow;
+      EXPECT_LT((d.centre_px - t.centre_px).norm(), 1.0) << "gain " << gain << " shadow " << shadow;
     }
   }
 }
@@ -147,12 +147,12 @@ TEST(Detector, FindsAndTracksTargetUnderAShadowBand) {
           SynthTarget t;
           t.size_px = size;
           t.angle_rad = angle;
-          t.center_px = Eigen::Vector2d(320.3, 240.6) + frame * Eigen::Vector2d(1.5, -1.0);
+          t.centre_px = Eigen::Vector2d(320.3, 240.6) + frame * Eigen::Vector2d(1.5, -1.0);
           SynthScene sc;
           sc.seed = 40 + static_cast<std::uint64_t>(cases);
           sc.blur_px = 1.0;
           render_synth(img, spec, t, sc);
-          add_band_shadow(img, t.center_px, size, band_dir);
+          add_band_shadow(img, t.centre_px, size, band_dir);
           const auto& d = det.detect(img, 0);
           const std::string what = "size " + std::to_string(size) + " angle " + std::to_string(angle) + " band " +
                                    std::to_string(band_dir) + " frame " + std::to_string(frame);
@@ -160,7 +160,7 @@ TEST(Detector, FindsAndTracksTargetUnderAShadowBand) {
           EXPECT_EQ(d.mode, frame == 0 ? SearchMode::full : SearchMode::tracking) << what;
           EXPECT_EQ(d.target, TargetKind::big) << what;
           EXPECT_LT(std::abs(angle_diff(d.angle_rad, angle)), 1.0 * kPi / 180) << what;
-          EXPECT_LT((d.center_px - t.center_px).norm(), 1.0) << what;
+          EXPECT_LT((d.centre_px - t.centre_px).norm(), 1.0) << what;
           EXPECT_NEAR(d.size_px, size, 0.08 * size) << what;
         }
       }
@@ -181,7 +181,7 @@ TEST(Detector, LearnedThresholdTracksAndRecoversFromGainStep) {
   for (int i = 0; i < 12; ++i) {
     SynthTarget t;
     t.size_px = 60;
-    t.center_px = {300 + 2.0 * i, 220};
+    t.centre_px = {300 + 2.0 * i, 220};
     SynthScene sc;
     sc.gain = i < 6 ? 1.0 : 0.4;
     sc.seed = 3 + static_cast<std::uint64_t>(i);
@@ -206,7 +206,7 @@ TEST(Detector, SearchModesTrackThenGrowThenFullFrame) {
   Detector det(spec, DetectorParams{}, w, h);
   SynthTarget t;
   t.size_px = 30;
-  t.center_px = {200, 150};
+  t.centre_px = {200, 150};
   SynthScene sc;
   render_synth(img, spec, t, sc);
   t.present = false;
@@ -255,14 +255,14 @@ TEST(Detector, TracksAMovingTarget) {
   for (int i = 0; i < 20; ++i) {
     SynthTarget t;
     t.size_px = 40 + i;
-    t.center_px = {150 + 12.0 * i, 120 + 7.0 * i};
+    t.centre_px = {150 + 12.0 * i, 120 + 7.0 * i};
     t.angle_rad = 0.05 * i;
     SynthScene sc;
     sc.seed = 7 + static_cast<std::uint64_t>(i);
     render_synth(img, spec, t, sc);
     const auto& d = det.detect(img, 0);
     ASSERT_TRUE(d.found) << "frame " << i;
-    EXPECT_LT((d.center_px - t.center_px).norm(), 0.5);
+    EXPECT_LT((d.centre_px - t.centre_px).norm(), 0.5);
     if (i > 0) {
       EXPECT_EQ(d.mode, SearchMode::tracking) << "frame " << i;
     }
@@ -292,7 +292,7 @@ TEST(Detector, BigSmallSwitchingWithHysteresis) {
     if (i > 0 && hh > heights[i - 1]) descending = false;
     SynthTarget t;
     t.size_px = p.fx_px * spec.big_size_m / hh;
-    t.center_px = {320.3, 240.6};
+    t.centre_px = {320.3, 240.6};
     t.angle_rad = 1.0;
     SynthScene sc;
     sc.seed = 50 + i;
@@ -311,7 +311,7 @@ TEST(Detector, BigSmallSwitchingWithHysteresis) {
     }
     const double expect_size = d.target == TargetKind::big ? t.size_px : t.size_px * spec.small_size_m;
     EXPECT_NEAR(d.size_px, expect_size, 0.05 * expect_size) << "h " << hh;
-    EXPECT_LT((d.center_px - t.center_px).norm(), 0.5) << "h " << hh;
+    EXPECT_LT((d.centre_px - t.centre_px).norm(), 0.5) << "h " << hh;
     if (prev != TargetKind::none && d.target != prev) ++switches;
     prev = d.target;
   }
@@ -327,7 +327,7 @@ TEST(Detector, FallsBackToSmallWhenBigIsCutByTheBorder) {
   cv::Mat img(h, w, CV_8UC1);
   SynthTarget t;
   t.size_px = 400;  // 1.25 m: eq. 6 alone would still choose... the big, but it is cut
-  t.center_px = {90, 300};
+  t.centre_px = {90, 300};
   t.angle_rad = -0.4;
   SynthScene sc;
   render_synth(img, spec, t, sc);
@@ -338,7 +338,7 @@ TEST(Detector, FallsBackToSmallWhenBigIsCutByTheBorder) {
     ASSERT_TRUE(d.found);
     EXPECT_EQ(d.target, TargetKind::small);
     EXPECT_TRUE(d.big_cut_by_border);
-    EXPECT_LT((d.center_px - t.center_px).norm(), 0.5);
+    EXPECT_LT((d.centre_px - t.centre_px).norm(), 0.5);
     EXPECT_NEAR(d.size_px, 60, 3);
   }
 }
@@ -350,7 +350,7 @@ TEST(Detector, RejectsInconsistentSizeForTheHeight) {
   SynthTarget t;
   t.size_px = 60;
   SynthScene sc;
-  t.center_px = {300, 200};
+  t.centre_px = {300, 200};
   render_synth(img, spec, t, sc);
   DetectorParams p;
   Detector det(spec, p, w, h);

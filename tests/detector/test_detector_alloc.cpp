@@ -29,14 +29,14 @@ TEST(DetectorAlloc, DetectDoesNotAllocate) {
   cv::Mat with(h, w, CV_8UC1), shadowed(h, w, CV_8UC1), without(h, w, CV_8UC1), big(h, w, CV_8UC1);
   tvp::testing::SynthTarget t;
   t.size_px = 120;
-  t.center_px = {300, 200};
+  t.centre_px = {300, 200};
   tvp::testing::SynthScene sc;
   sc.distractors = true;
   tvp::testing::render_synth(with, spec, t, sc);
   sc.shadow = true;
   tvp::testing::render_synth(shadowed, spec, t, sc);
   t.size_px = 420;
-  t.center_px = {120, 240};  // big cut by the border, small visible
+  t.centre_px = {120, 240};  // big cut by the border, small visible
   tvp::testing::render_synth(big, spec, t, sc);
   t.present = false;
   tvp::testing::render_synth(without, spec, t, sc);

@@ -39,7 +39,7 @@ void Annotator::write(const cv::Mat& grey, const pipeline::FrameResult& r) {
 
   cv::rectangle(bgr_, d.search_region, cv::Scalar(0, 220, 255), thick);
   if (d.found) {
-    const cv::Point2d c(d.center_px.x(), d.center_px.y());
+    const cv::Point2d c(d.centre_px.x(), d.centre_px.y());
     const cv::Point2d up(std::sin(d.angle_rad), -std::cos(d.angle_rad));
     const cv::Point2d right(std::cos(d.angle_rad), std::sin(d.angle_rad));
     const double h = d.size_px / 2.0;

@@ -31,7 +31,7 @@ std::string tick_text(double v, double step) {
   return buf;
 }
 
-void text_centered(cv::Mat& img, const std::string& s, cv::Point c, double scale, int thick = 1) {
+void text_centred(cv::Mat& img, const std::string& s, cv::Point c, double scale, int thick = 1) {
   int base = 0;
   const cv::Size sz = cv::getTextSize(s, kFont, scale, thick, &base);
   cv::putText(img, s, cv::Point(c.x - sz.width / 2, c.y + sz.height / 2), kFont, scale, kBlack, thick, cv::LINE_AA);
@@ -115,7 +115,7 @@ void draw_chart(cv::Mat& canvas, const cv::Rect& area, const ChartSpec& spec, co
         cv::line(img, {u, plot.y}, {u, plot.y + plot.height}, m == 1 ? kGrid : cv::Scalar(242, 242, 242), 1);
         cv::line(img, {u, plot.y + plot.height}, {u, plot.y + plot.height + (m == 1 ? 6 : 3)}, kBlack, 1);
         if (m == 1 || m == 2 || m == 5) {
-          text_centered(img, tick_text(std::pow(10.0, lx), std::min(1.0, std::pow(10.0, k))),
+          text_centred(img, tick_text(std::pow(10.0, lx), std::min(1.0, std::pow(10.0, k))),
                         {u, plot.y + plot.height + 18}, 0.45);
         }
       }
@@ -126,7 +126,7 @@ void draw_chart(cv::Mat& canvas, const cv::Rect& area, const ChartSpec& spec, co
       const int u = px(x);
       cv::line(img, {u, plot.y}, {u, plot.y + plot.height}, kGrid, 1);
       cv::line(img, {u, plot.y + plot.height}, {u, plot.y + plot.height + 5}, kBlack, 1);
-      text_centered(img, tick_text(x, xs), {u, plot.y + plot.height + 18}, 0.45);
+      text_centred(img, tick_text(x, xs), {u, plot.y + plot.height + 18}, 0.45);
     }
   }
   if (y0 < 0 && y1 > 0) cv::line(img, {plot.x, py(0)}, {plot.x + plot.width, py(0)}, cv::Scalar(160, 160, 160), 1);
@@ -165,8 +165,8 @@ void draw_chart(cv::Mat& canvas, const cv::Rect& area, const ChartSpec& spec, co
   cv::rectangle(img, plot, kBlack, 1);
 
   // Labels, title, legend.
-  text_centered(img, spec.title, {area.width / 2, 18}, 0.6, 1);
-  text_centered(img, spec.x_label, {plot.x + plot.width / 2, plot.y + plot.height + 44}, 0.5);
+  text_centred(img, spec.title, {area.width / 2, 18}, 0.6, 1);
+  text_centred(img, spec.x_label, {plot.x + plot.width / 2, plot.y + plot.height + 44}, 0.5);
   {
     int base = 0;
     const cv::Size sz = cv::getTextSize(spec.y_label, kFont, 0.5, 1, &base);

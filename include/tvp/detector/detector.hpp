@@ -202,7 +202,7 @@ struct Detection {
   bool found = false;
   TargetKind target = TargetKind::none;  ///< which target this result is
   SearchMode mode = SearchMode::full;    ///< mode used for THIS frame
-  Eigen::Vector2d center_px = Eigen::Vector2d::Zero();  ///< sub-pixel centre, distorted px
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  ///< sub-pixel centre, distorted px
   /// Direction of the target's "up" arrow in the image, from image up (−v) towards image
   /// right (+u), (−π, π].
   double angle_rad = 0;
