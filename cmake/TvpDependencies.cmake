@@ -3,19 +3,19 @@ find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 
-# Debian ships GeographicLib's Find module, not a config package.
-list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
-find_package(GeographicLib 2.1 REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+# GeographicLib: its own CMake package where it is installed from upstream (a source build,
+# a board vendor's sysroot); Debian 12's libgeographiclib-dev ships no config package, only
+# pkg-config's geographiclib.pc (and a Find module under a host path, not used).
+find_package(GeographicLib 2.1 CONFIG QUIET)
 if(NOT TARGET GeographicLib::GeographicLib)
-  add_library(GeographicLib::GeographicLib INTERFACE IMPORTED)
-  set_target_properties(GeographicLib::GeographicLib PROPERTIES
-    INTERFACE_INCLUDE_DIRECTORIES "${GeographicLib_INCLUDE_DIRS}"
-    INTERFACE_LINK_LIBRARIES "${GeographicLib_LIBRARIES}")
+  pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib>=2.1)
+  add_library(GeographicLib::GeographicLib ALIAS PkgConfig::GEOGRAPHICLIB)
 endif()
 
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
-find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(LIBSYSTEMD IMPORTED_TARGET libsystemd)
 pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)

@@ -5,7 +5,7 @@ set(TVP_STAGES
   target      # the cooperative target: one definition → print files, renderer, templates
   detector    # binarise → segment → normalised correlation; search modes
   sim         # synthetic flight renderer with exact truth (used by tools and tests)
-  recording   # recording directories and CSV files (conventions.md)
+  recording   # recording directories and CSV files (docs/conventions.md)
   link        # MAVLink 2 and NMEA 0183 encoders/parsers (pure)
   output      # per-fix FC output streams (NMEA epochs, MAVLink frames) at their rates
   pipeline    # telemetry buffer, per-frame fix, smoothing

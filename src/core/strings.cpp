@@ -30,6 +30,7 @@ std::string_view to_string(FixStatus status) noexcept {
     case FixStatus::geometry: return "geometry";
     case FixStatus::held_too_long: return "held_too_long";
     case FixStatus::implausible: return "implausible";
+    case FixStatus::bad_frame: return "bad_frame";
   }
   return "?";
 }

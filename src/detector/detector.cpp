@@ -61,7 +61,10 @@ struct Detector::Impl {
     det = Detection{};
   }
 
-  const Detection& detect(const cv::Mat& grey, double height_hint_m);
+  bool accepts(const cv::Mat& grey) const noexcept {
+    return grey.type() == CV_8UC1 && grey.cols == width && grey.rows == height && grey.data != nullptr;
+  }
+  const Detection& detect(const cv::Mat& grey, double height_hint_m) noexcept;
 
   DetectorParams p;
   target::TargetSpec spec;
@@ -77,15 +80,28 @@ struct Detector::Impl {
   Detection det;
 };
 
-const Detection& Detector::Impl::detect(const cv::Mat& grey, double height_hint_m) {
+const Detection& Detector::Impl::detect(const cv::Mat& grey, double height_hint_m) noexcept {
   using internal::Clock;
   using internal::ms_since;
   const auto t_start = Clock::now();
-  if (grey.type() != CV_8UC1 || grey.cols != width || grey.rows != height) {
-    throw std::invalid_argument("Detector::detect: expected a " + std::to_string(width) + "×" +
-                                std::to_string(height) + " CV_8UC1 frame");
-  }
   det.timings = StageTimings{};
+  if (!accepts(grey)) {
+    // A programming or capture error the frame's source should have caught: no target,
+    // never a stale one, and the tracking state moves on as for a frame without it.
+    det.frame_ok = false;
+    det.found = false;
+    det.target = TargetKind::none;
+    det.score = 0;
+    det.mode = SearchMode::full;
+    det.search_region = cv::Rect();
+    det.switch_ratio = 0;
+    det.big_cut_by_border = false;
+    n_verified = 0;
+    internal::update_track(track, nullptr, TargetKind::none);
+    det.timings.total_ms = ms_since(t_start);
+    return det;
+  }
+  det.frame_ok = true;
   const double ratio_bs = spec.big_size_m / spec.small_size_m;
 
   // ---- 1. search region (§3.2.4–3.2.5) ----
@@ -155,7 +171,8 @@ Detector& Detector::operator=(const Detector& other) {
 Detector::Detector(Detector&& other) noexcept = default;
 Detector& Detector::operator=(Detector&& other) noexcept = default;
 
-const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) {
+bool Detector::accepts(const cv::Mat& grey) const noexcept { return impl_->accepts(grey); }
+const Detection& Detector::detect(const cv::Mat& grey, double height_hint_m) noexcept {
   return impl_->detect(grey, height_hint_m);
 }
 void Detector::reset() { impl_->reset(); }

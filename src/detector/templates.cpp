@@ -124,9 +124,8 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
   const double px = s / n;
   // Supersampling per template pixel: enough to average a large target's cell (anti-
   // aliasing); capped at 2×2 since the templates are blurred by template_blur_px (0.7 cell)
-  // anyway. 3×3 raised the score of a 250–600 px target by only 0.003 and cost 2.2× the
-  // samples: the tracked 600-px frame took 0.33–0.36 ms instead of 0.25–0.28 ms (README,
-  // Measured).
+  // anyway: 3×3 takes 2.25× the samples for a negligible gain in score (src/detector/
+  // README.md, Measured, has the figures).
   const int ss = std::clamp(static_cast<int>(std::ceil(px / 3.0)), 1, 2);
   const double sub = px / ss;
   const double off0 = -0.5 * px + 0.5 * sub;

@@ -205,7 +205,7 @@ std::size_t MavlinkEncoder::landing_target(const Fix& fix, const AttitudeSample&
     t.distance = static_cast<float>(distance);
     // Angles as ArduPilot's companion backend reads them when position_valid is not used:
     // line of sight = (−tan angle_y, tan angle_x, 1) in body FRD (image x = body right,
-    // image y = body backwards for the default down-looking mount, conventions.md).
+    // image y = body backwards for the default down-looking mount, docs/conventions.md).
     t.angle_x = static_cast<float>(std::atan2(b.y(), b.z()));
     t.angle_y = static_cast<float>(std::atan2(-b.x(), b.z()));
   }
@@ -363,7 +363,7 @@ void MavlinkReader::dispatch_message(std::int64_t rx_ns, MavlinkSink& sink) {
       mavlink_attitude_quaternion_t p;
       mavlink_msg_attitude_quaternion_decode(&m, &p);
       const std::int64_t t = map_fc_ns(static_cast<std::int64_t>(p.time_boot_ms) * kNsPerMs, rx_ns);
-      // q1..q4 = w, x, y, z of the body-to-NED rotation; ZYX Tait–Bryan angles (conventions.md)
+      // q1..q4 = w, x, y, z of the body-to-NED rotation; ZYX Tait–Bryan angles (docs/conventions.md)
       const double w = p.q1, x = p.q2, y = p.q3, z = p.q4;
       const double roll = std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
       const double pitch = std::asin(std::clamp(2.0 * (w * y - z * x), -1.0, 1.0));

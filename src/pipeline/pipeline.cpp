@@ -68,7 +68,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   RawMeasurement& raw = result_.raw;
   raw = RawMeasurement{};
   if (!det.found) {
-    raw.status = FixStatus::no_target;
+    raw.status = det.frame_ok ? FixStatus::no_target : FixStatus::bad_frame;
     return;
   }
   if (att.status != FixStatus::ok) {

@@ -255,7 +255,8 @@ std::optional<SearchMode> search_mode_from_string(std::string_view s) noexcept {
 
 std::optional<FixStatus> fix_status_from_string(std::string_view s) noexcept {
   for (auto st : {FixStatus::ok, FixStatus::no_target, FixStatus::telemetry_missing, FixStatus::telemetry_gap,
-                  FixStatus::no_height, FixStatus::geometry, FixStatus::held_too_long, FixStatus::implausible})
+                  FixStatus::no_height, FixStatus::geometry, FixStatus::held_too_long, FixStatus::implausible,
+                  FixStatus::bad_frame})
     if (to_string(st) == s) return st;
   return std::nullopt;
 }
@@ -314,7 +315,7 @@ std::vector<Fix> parse_fixes_csv(const CsvTable& t) {
     if (cst)
       f.status = parse_word<FixStatus>(t, r, *cst, &fix_status_from_string,
                                        "ok, no_target, telemetry_missing, telemetry_gap, no_height, geometry, "
-                                       "held_too_long, implausible");
+                                       "held_too_long, implausible, bad_frame");
     else
       f.status = f.valid ? FixStatus::ok : FixStatus::no_target;
     if (csv) f.sigma_v_m = t.get_double(r, *csv);

@@ -214,7 +214,7 @@ double Renderer::shade(const Eigen::Vector2d& ne, double ground, const int* cand
         if (tp.kind == TargetPlacement::Kind::disk) {
           if (ne.squaredNorm() <= o.radius * o.radius) target_albedo = tp.white_albedo;
         } else {
-          // Target axes (contracts.md): x = p·r, y = p·u, u = (cos ψ, sin ψ), r = (−sin ψ, cos ψ).
+          // Target axes (docs/conventions.md): x = p·r, y = p·u, u = (cos ψ, sin ψ), r = (−sin ψ, cos ψ).
           const double x = -ne.x() * o.sin_h + ne.y() * o.cos_h;
           const double y = ne.x() * o.cos_h + ne.y() * o.sin_h;
           const double r = target::reflectance(tp.spec, x, y);

@@ -376,13 +376,24 @@ TEST(Detector, ValidatesParametersAndFrames) {
   p.min_score = 1.5;
   EXPECT_THROW(Detector(spec, p, 640, 480), std::invalid_argument);
   Detector det(spec, DetectorParams{}, 640, 480);
-  cv::Mat wrong(480, 600, CV_8UC1, cv::Scalar(0));
-  EXPECT_THROW(det.detect(wrong, 0), std::invalid_argument);
-  cv::Mat colour(480, 640, CV_8UC3, cv::Scalar(0));
-  EXPECT_THROW(det.detect(colour, 0), std::invalid_argument);
+  // A frame detect() cannot search is no target, never an exception inside the frame loop.
+  const cv::Mat wrong(480, 600, CV_8UC1, cv::Scalar(0)), colour(480, 640, CV_8UC3, cv::Scalar(0));
+  EXPECT_FALSE(det.accepts(wrong));
+  EXPECT_FALSE(det.accepts(colour));
+  EXPECT_FALSE(det.accepts(cv::Mat()));
+  for (const cv::Mat* bad : {&wrong, &colour}) {
+    const auto& r = det.detect(*bad, 0);
+    EXPECT_FALSE(r.found);
+    EXPECT_FALSE(r.frame_ok);
+    EXPECT_EQ(r.target, TargetKind::none);
+    EXPECT_TRUE(r.search_region.empty());
+  }
+  EXPECT_FALSE(det.detect(cv::Mat(), 0).frame_ok);
   // A flat frame: nothing, and per-stage timings are filled in.
   cv::Mat flat(480, 640, CV_8UC1, cv::Scalar(90));
+  EXPECT_TRUE(det.accepts(flat));
   const auto& d = det.detect(flat, 0);
+  EXPECT_TRUE(d.frame_ok);
   EXPECT_FALSE(d.found);
   EXPECT_EQ(d.target, TargetKind::none);
   EXPECT_GT(d.timings.total_ms, 0.0);

@@ -130,18 +130,44 @@ TEST(Pipeline, NoTelemetryGivesTelemetryMissing) {
   EXPECT_EQ(r.fix.status, FixStatus::telemetry_missing);
 }
 
-TEST(Pipeline, BlankFramesGiveNoTarget) {
-  const config::Config cfg = small_config();
-  Pipeline pipe(cfg);
+/// Level attitude for the first second and a 50 m barometric height.
+void push_level_hover_telemetry(Pipeline& pipe) {
   pipe.push(AttitudeSample{0, 0, 0, 0});
   pipe.push(AttitudeSample{1'000'000'000, 0, 0, 0});
   pipe.push(HeightSample{0, 50.0});
+}
+
+TEST(Pipeline, BlankFramesGiveNoTarget) {
+  const config::Config cfg = small_config();
+  Pipeline pipe(cfg);
+  push_level_hover_telemetry(pipe);
   cv::Mat grey(360, 640, CV_8UC1, cv::Scalar(90));
   for (int i = 0; i < 5; ++i) {
     const FrameResult& r = pipe.process(grey, 100'000'000 + i * 33'000'000);
     EXPECT_FALSE(r.fix.valid);
     EXPECT_EQ(r.fix.status, FixStatus::no_target);
   }
+}
+
+TEST(Pipeline, AFrameOfTheWrongSizeIsABadFrameNotAnException) {
+  const config::Config cfg = small_config();
+  Pipeline pipe(cfg);
+  push_level_hover_telemetry(pipe);
+  const cv::Mat wrong(480, 640, CV_8UC1, cv::Scalar(90)), colour(360, 640, CV_8UC3, cv::Scalar(90));
+  const cv::Mat grey(360, 640, CV_8UC1, cv::Scalar(90));
+  EXPECT_FALSE(pipe.accepts(wrong));
+  EXPECT_FALSE(pipe.accepts(colour));
+  EXPECT_TRUE(pipe.accepts(grey));
+  std::int64_t t = 100'000'000;
+  for (const cv::Mat* bad : {&wrong, &colour}) {
+    const FrameResult& r = pipe.process(*bad, t += 33'000'000);
+    EXPECT_FALSE(r.detection->frame_ok);
+    EXPECT_FALSE(r.fix.valid);
+    EXPECT_EQ(r.fix.status, FixStatus::bad_frame);
+  }
+  const FrameResult& r = pipe.process(grey, t += 33'000'000);
+  EXPECT_TRUE(r.detection->frame_ok);
+  EXPECT_EQ(r.fix.status, FixStatus::no_target);
 }
 
 TEST(Pipeline, ParamsConvertUnits) {

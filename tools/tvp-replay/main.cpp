@@ -5,7 +5,7 @@
 //   tvp-replay RECORDING [--config FILE] [--set section.key=value …] [--out DIR]
 //              [--reference FILE] [--video-out FILE] [--realtime] [--quiet]
 //
-// RECORDING is a recording directory (conventions.md) or a plain video file with
+// RECORDING is a recording directory (docs/conventions.md) or a plain video file with
 // --telemetry (and --frames, or the video's frame rate). Every output is written to a
 // temporary name and renamed only when the whole run succeeded: an error leaves nothing
 // half-written. Exit code 0 on success, 1 on any input or configuration error.
@@ -330,9 +330,12 @@ int run(const Options& o) {
     const auto d0 = std::chrono::steady_clock::now();
     if (!next_frame(in, grey, t)) break;
     const auto d1 = std::chrono::steady_clock::now();
-    if (i == 0 && (grey.cols != pipe.camera().width_px() || grey.rows != pipe.camera().height_px())) {
-      throw std::runtime_error(in.video + ": frames are " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
-                               " but [camera] in " + cfg.path + " is " + std::to_string(pipe.camera().width_px()) + "x" +
+    // Frames are checked here, where they enter; the pipeline itself never throws.
+    if (!pipe.accepts(grey)) {
+      throw std::runtime_error(in.video + ": " + (i == 0 ? std::string("frames are ") : "frame " + std::to_string(i) + " is ") +
+                               std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                               (grey.type() == CV_8UC1 ? "" : " (not 8-bit grey)") + " but [camera] in " + cfg.path +
+                               " is " + std::to_string(pipe.camera().width_px()) + "x" +
                                std::to_string(pipe.camera().height_px()));
     }
     while (ia < in.telemetry.attitude.size() && in.telemetry.attitude[ia].t_ns <= t + lookahead_ns) {

@@ -1,4 +1,4 @@
-// tvp-sim: renders a synthetic flight into a recording directory (conventions.md) with
+// tvp-sim: renders a synthetic flight into a recording directory (docs/conventions.md) with
 // exact truth, for tvp-replay, the detector's evaluation and the golden replay tests.
 //
 //   tvp-sim --scenario landing --out DIR [--config FILE] [--width 1280 --height 720]

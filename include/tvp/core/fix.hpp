@@ -1,6 +1,6 @@
 #pragma once
 // The value the whole pipeline exists to produce: one position fix per camera frame.
-// Every field names its frame and unit (conventions.md). A Fix with valid == false
+// Every field names its frame and unit (docs/conventions.md). A Fix with valid == false
 // must never be sent to the flight controller as a usable position.
 
 #include <cstdint>
@@ -30,6 +30,7 @@ enum class FixStatus : std::uint8_t {
   geometry,           ///< camera ray does not hit the target plane (horizon, bad attitude)
   held_too_long,      ///< target lost longer than the hold time
   implausible,        ///< measurement rejected by a consistency gate
+  bad_frame,          ///< the frame was not the configured size or not 8-bit grey (nothing searched)
 };
 
 std::string_view to_string(TargetKind kind) noexcept;

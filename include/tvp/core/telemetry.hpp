@@ -5,7 +5,7 @@
 
 namespace tvp {
 
-/// Attitude of the body (FRD) relative to NED as ZYX Tait–Bryan angles (conventions.md).
+/// Attitude of the body (FRD) relative to NED as ZYX Tait–Bryan angles (docs/conventions.md).
 struct AttitudeSample {
   std::int64_t t_ns = 0;  ///< CLOCK_MONOTONIC time the attitude is valid at
   double roll_rad = 0.0;

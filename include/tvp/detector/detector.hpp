@@ -215,7 +215,9 @@ struct Detection {
   /// entirely inside the image: the small target is then preferred.
   bool big_cut_by_border = false;
   double white_dn = 0, black_dn = 0;  ///< levels measured on the target
-  cv::Rect search_region;             ///< region searched this frame
+  cv::Rect search_region;             ///< region searched this frame (empty: frame not accepted)
+  /// false: the frame was not one detect() accepts (accepts()); nothing was searched.
+  bool frame_ok = true;
   StageTimings timings;
 };
 
@@ -230,10 +232,15 @@ class Detector {
   Detector(Detector&& other) noexcept;
   Detector& operator=(Detector&& other) noexcept;
 
-  /// grey: CV_8UC1 frame of the constructor's size (throws std::invalid_argument otherwise).
-  /// height_hint_m: current height above the target (<= 0: unknown), used for the
-  /// big/small choice (eq. 6) and the size consistency check. No heap allocation.
-  const Detection& detect(const cv::Mat& grey, double height_hint_m);
+  /// Whether detect() can search this frame: CV_8UC1 of the constructor's size. Check it
+  /// once where frames enter (the capture or the file reader), not per frame.
+  bool accepts(const cv::Mat& grey) const noexcept;
+
+  /// Never fails: a frame it does not accept gives found = false, frame_ok = false (and
+  /// counts as a frame without the target for the tracking state). height_hint_m: current
+  /// height above the target (<= 0: unknown), used for the big/small choice (eq. 6) and the
+  /// size consistency check. No heap allocation.
+  const Detection& detect(const cv::Mat& grey, double height_hint_m) noexcept;
   void reset();  ///< forget the lock and the big/small state
 
   const DetectorParams& params() const noexcept;

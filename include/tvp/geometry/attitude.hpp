@@ -1,5 +1,5 @@
 #pragma once
-// Attitude and camera mount rotations (conventions.md).
+// Attitude and camera mount rotations (docs/conventions.md).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -1,5 +1,5 @@
 #pragma once
-// Pinhole camera with OpenCV's distortion model (k1, k2, p1, p2, k3), conventions.md.
+// Pinhole camera with OpenCV's distortion model (k1, k2, p1, p2, k3), docs/conventions.md.
 // Pixel (0, 0) is the centre of the top-left pixel; the camera frame is OpenCV's
 // (x right, y down, z along the optical axis). Immutable after construction.
 
@@ -65,7 +65,7 @@ class CameraModel {
   explicit CameraModel(const Intrinsics& intrinsics);
 
   /// The paper's inputs (§3.3.2): resolution and field of view, no distortion.
-  /// fx = (width / 2) / tan(FOVx / 2), cx = (width − 1) / 2 (conventions.md). When
+  /// fx = (width / 2) / tan(FOVx / 2), cx = (width − 1) / 2 (docs/conventions.md). When
   /// fov_y_rad <= 0 the pixels are taken as square (fy = fx).
   static CameraModel from_fov(int width_px, int height_px, double fov_x_rad, double fov_y_rad = 0.0);
 

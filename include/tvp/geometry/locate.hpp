@@ -1,6 +1,6 @@
 #pragma once
 // Target location by exact intersection of the camera ray with the target plane,
-// replacing the paper's footprint approximation (§3.3.2 eq. 7–10, see paper-notes.md).
+// replacing the paper's footprint approximation (§3.3.2 eq. 7–10, see docs/method.md).
 
 #include <optional>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Flight-controller clock ↔ our CLOCK_MONOTONIC (conventions.md: one monotonic clock).
+// Flight-controller clock ↔ our CLOCK_MONOTONIC (docs/conventions.md: one monotonic clock).
 //
 // The FC stamps its messages with time since its boot (time_boot_ms, time_usec, TIMESYNC
 // tc1 in ns). We estimate offset_ns = t_mono − t_fc from two kinds of samples:

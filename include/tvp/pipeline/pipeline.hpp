@@ -79,9 +79,12 @@ class Pipeline {
   void push(const AttitudeSample& sample) { telemetry_.push(sample); }
   void push(const HeightSample& sample) { telemetry_.push(sample); }
 
-  /// grey: CV_8UC1 frame of the configured size; t_ns: its exposure midpoint. Frames in
-  /// time order. The reference stays valid until the next call.
+  /// grey: CV_8UC1 frame of the configured size (check accepts() where frames enter);
+  /// t_ns: its exposure midpoint. Frames in time order. Never throws: every problem of a
+  /// frame (wrong size, no target, telemetry missing, …) is an invalid Fix with its
+  /// FixStatus. The reference stays valid until the next call.
   const FrameResult& process(const cv::Mat& grey, std::int64_t t_ns);
+  bool accepts(const cv::Mat& grey) const noexcept { return detector_.accepts(grey); }
 
   /// Forget the lock, the smoother and the telemetry.
   void reset();

@@ -1,7 +1,7 @@
 #pragma once
 // Time-stamped flight-controller samples and their value at a frame's exposure time.
 // At 220 m a 1° attitude error moves the fix 3.8 m, and a 20 ms lag while the UAV rocks
-// at 30°/s is 0.6° (paper-notes.md): the attitude must be interpolated to the exposure
+// at 30°/s is 0.6° (docs/method.md): the attitude must be interpolated to the exposure
 // time, not taken from the latest sample. Pure: no clock, no I/O; fixed capacity, no
 // allocation after construction.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Strict CSV reading and deterministic CSV writing for the files of conventions.md.
+// Strict CSV reading and deterministic CSV writing for the files of docs/conventions.md.
 //
 // Format: comma-separated, one header line naming the columns, no quoting (every cell is
 // a number, a short word or empty). Blank lines are ignored, a trailing '\r' (CRLF files)

@@ -1,5 +1,5 @@
 #pragma once
-// The CSV files of a recording directory (conventions.md), typed and strictly validated.
+// The CSV files of a recording directory (docs/conventions.md), typed and strictly validated.
 // Readers throw CsvError (a std::runtime_error) with a one-line message naming the file,
 // the line and the column; writers produce byte-identical output for identical input.
 //

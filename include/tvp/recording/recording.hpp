@@ -1,5 +1,5 @@
 #pragma once
-// A recording directory (conventions.md):
+// A recording directory (docs/conventions.md):
 //   video.mkv | video.<any OpenCV-readable> | frames/000000.png …
 //   frames.csv, telemetry.csv, config.toml, [truth.csv], [fixes.csv]
 // Written by the daemon and by tvp-sim, read by tvp-replay.

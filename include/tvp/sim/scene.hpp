@@ -99,7 +99,7 @@ Scene make_default_scene(const target::TargetSpec& spec, double target_heading_r
 
 // ---- Evaluation (used by the renderer and by tests) ----
 
-/// Target axes (x right, y along the arrow) of a NED ground point (contracts.md).
+/// Target axes (x right, y along the arrow) of a NED ground point (docs/conventions.md).
 Eigen::Vector2d target_axes_from_ne(const Eigen::Vector2d& ne_m, double target_heading_rad) noexcept;
 /// NED of a target-axes point: p_NE = x·r + y·u, u = (cos ψ, sin ψ), r = (−sin ψ, cos ψ).
 Eigen::Vector2d ne_from_target_axes(const Eigen::Vector2d& xy_m, double target_heading_rad) noexcept;
