@@ -27,4 +27,5 @@ add_subdirectory(config)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)
+  add_subdirectory(bench)  # benchmarks and evaluation programs (share tests/common)
 endif()

@@ -1,4 +1,7 @@
-# Tests mirror src/: tests/<stage>/ holds the tests of src/<stage>/.
+# Tests mirror src/: tests/<stage>/ holds the tests of src/<stage>/ (binaries
+# test_<stage>[_<unit>]); tests/tools/ the command-line programs' (test_<program>_cli,
+# test_<program>_e2e); tests/common/ what tests and bench/ share. Benchmarks and
+# evaluation programs are in bench/.
 include(GoogleTest)
 
 # tvp_add_test(<name> SOURCES ... DEPS ...): one GoogleTest binary registered with CTest.
@@ -17,6 +20,10 @@ endfunction()
 add_library(tvp_test_alloc_counter OBJECT common/alloc_counter.cpp)
 target_include_directories(tvp_test_alloc_counter INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
 tvp_target_warnings(tvp_test_alloc_counter)
+
+# Header-only helpers shared by tests and bench/ (synth.hpp: synthetic detector frames).
+add_library(tvp_test_common INTERFACE)
+target_include_directories(tvp_test_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
 
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS test_dirs)

@@ -1,14 +1,14 @@
-tvp_add_test(link_nmea_test SOURCES test_nmea.cpp DEPS tvp::link)
-tvp_add_test(link_time_sync_test SOURCES test_time_sync.cpp DEPS tvp::link)
-tvp_add_test(link_mavlink_test SOURCES test_mavlink.cpp DEPS tvp::link)
-tvp_add_test(link_stream_requester_test SOURCES test_stream_requester.cpp DEPS tvp::link)
-tvp_add_test(link_rate_gate_test SOURCES test_rate_gate.cpp DEPS tvp::link)
+tvp_add_test(test_link_nmea SOURCES test_nmea.cpp DEPS tvp::link)
+tvp_add_test(test_link_time_sync SOURCES test_time_sync.cpp DEPS tvp::link)
+tvp_add_test(test_link_mavlink SOURCES test_mavlink.cpp DEPS tvp::link)
+tvp_add_test(test_link_stream_requester SOURCES test_stream_requester.cpp DEPS tvp::link)
+tvp_add_test(test_link_rate_gate SOURCES test_rate_gate.cpp DEPS tvp::link)
 
 # Peer tests against independent implementations; exit 77 = skipped (peer not installed).
-add_executable(link_gpsd_peer_test test_gpsd_peer.cpp)
-target_link_libraries(link_gpsd_peer_test PRIVATE tvp::link tvp::serial nlohmann_json::nlohmann_json GTest::gtest)
-tvp_target_warnings(link_gpsd_peer_test)
-add_test(NAME link_gpsd_peer COMMAND link_gpsd_peer_test)
+add_executable(test_link_gpsd_peer test_gpsd_peer.cpp)
+target_link_libraries(test_link_gpsd_peer PRIVATE tvp::link tvp::serial nlohmann_json::nlohmann_json GTest::gtest)
+tvp_target_warnings(test_link_gpsd_peer)
+add_test(NAME link_gpsd_peer COMMAND test_link_gpsd_peer)
 set_tests_properties(link_gpsd_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS peer)
 
 add_executable(tvp_link_mavlink_peer mavlink_peer_main.cpp)

@@ -4,8 +4,3 @@ tvp_add_test(test_pipeline_units
 tvp_add_test(test_pipeline
   SOURCES test_pipeline.cpp
   DEPS tvp::pipeline tvp::config tvp::sim tvp_test_alloc_counter)
-if(TVP_BUILD_BENCHMARKS)
-  add_executable(bench_pipeline bench_pipeline.cpp)
-  target_link_libraries(bench_pipeline PRIVATE tvp::pipeline tvp::config tvp::sim benchmark::benchmark)
-  tvp_target_warnings(bench_pipeline)
-endif()

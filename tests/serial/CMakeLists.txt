@@ -1,1 +1,1 @@
-tvp_add_test(serial_test SOURCES test_serial.cpp DEPS tvp::serial)
+tvp_add_test(test_serial SOURCES test_serial.cpp DEPS tvp::serial)

@@ -1,5 +1,1 @@
 tvp_add_test(test_target SOURCES test_target.cpp DEPS tvp::target opencv_core)
-
-tvp_add_test(test_tvp_target_cli SOURCES test_tvp_target_cli.cpp DEPS tvp::target opencv_imgcodecs)
-target_compile_definitions(test_tvp_target_cli PRIVATE TVP_TARGET_CLI="$<TARGET_FILE:tvp-target>")
-add_dependencies(test_tvp_target_cli tvp-target)

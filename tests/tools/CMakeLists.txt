@@ -1,3 +1,26 @@
-tvp_add_test(test_budget SOURCES test_budget.cpp DEPS nlohmann_json::nlohmann_json)
-target_compile_definitions(test_budget PRIVATE TVP_BUDGET_EXE="$<TARGET_FILE:tvp-budget>")
-add_dependencies(test_budget tvp-budget)
+# The command-line programs of tools/, each run as a user would run it: test_<program>_cli
+# (options, outputs, errors) and test_<program>_e2e (whole flights through the CLIs).
+tvp_add_test(test_tvp_budget_cli SOURCES test_tvp_budget_cli.cpp DEPS nlohmann_json::nlohmann_json)
+target_compile_definitions(test_tvp_budget_cli PRIVATE TVP_BUDGET_EXE="$<TARGET_FILE:tvp-budget>")
+add_dependencies(test_tvp_budget_cli tvp-budget)
+
+tvp_add_test(test_tvp_sim_cli SOURCES test_tvp_sim_cli.cpp DEPS tvp::recording tvp::config opencv_core)
+target_compile_definitions(test_tvp_sim_cli PRIVATE TVP_SIM_EXE="$<TARGET_FILE:tvp-sim>")
+add_dependencies(test_tvp_sim_cli tvp-sim)
+
+tvp_add_test(test_tvp_target_cli SOURCES test_tvp_target_cli.cpp DEPS tvp::target opencv_imgcodecs)
+target_compile_definitions(test_tvp_target_cli PRIVATE TVP_TARGET_CLI="$<TARGET_FILE:tvp-target>")
+add_dependencies(test_tvp_target_cli tvp-target)
+
+# End-to-end flights through the real CLIs: tvp-sim renders short flights into the build
+# tree (kept between runs, re-rendered when the command or tvp-sim changes), tvp-replay
+# runs them with --reference, the bars are checked on summary.json / fixes.csv.
+tvp_add_test(test_tvp_replay_e2e
+  SOURCES test_tvp_replay_e2e.cpp
+  DEPS tvp::recording tvp::link nlohmann_json::nlohmann_json
+  LABELS e2e)
+target_compile_definitions(test_tvp_replay_e2e PRIVATE
+  TVP_SIM_EXE="$<TARGET_FILE:tvp-sim>"
+  TVP_REPLAY_EXE="$<TARGET_FILE:tvp-replay>"
+  TVP_E2E_DIR="${CMAKE_CURRENT_BINARY_DIR}/flights")
+add_dependencies(test_tvp_replay_e2e tvp-sim tvp-replay)

@@ -1,5 +1,5 @@
 // Detector timings (Google Benchmark, one thread): full-frame search at 1080p and 2160p,
-// tracked sub-region. Frames are synthetic (tests/detector/synth.hpp) with textured ground
+// tracked sub-region. Frames are synthetic (tests/common/synth.hpp) with textured ground
 // and distractors, target 40 px.
 #include <benchmark/benchmark.h>
 

@@ -1,5 +1,5 @@
 // Cost of the pipeline per frame, and of its parts beyond the detector (goal <= 0.05 ms).
-//   build/<dir>/tests/pipeline/bench_pipeline
+//   build/<dir>/bench/bench_pipeline
 #include <benchmark/benchmark.h>
 
 #include "tvp/config/config.hpp"
