@@ -1,6 +1,7 @@
 #include "tvp/pipeline/telemetry_buffer.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 
 namespace tvp::pipeline {
@@ -29,14 +30,29 @@ TelemetryBuffer::TelemetryBuffer(const TelemetryParams& params, std::size_t capa
   hgt_.reserve(capacity_);
 }
 
-void TelemetryBuffer::push(const AttitudeSample& sample) {
+bool TelemetryBuffer::push(const AttitudeSample& sample) {
+  constexpr double kPi = 3.14159265358979323846;
+  const bool plausible = std::abs(sample.roll_rad) <= kPi && std::abs(sample.pitch_rad) <= kPi / 2 &&
+                         std::abs(sample.yaw_rad) <= 2 * kPi;  // false for NaN too
+  if (!plausible) {
+    ++rejected_;
+    return false;
+  }
   const geometry::Attitude a{sample.roll_rad, sample.pitch_rad, sample.yaw_rad};
   Eigen::Quaterniond q(geometry::body_to_ned(a));
   q.normalize();
   insert_sorted(att_, capacity_, Att{sample.t_ns, q, a});
+  return true;
 }
 
-void TelemetryBuffer::push(const HeightSample& sample) { insert_sorted(hgt_, capacity_, sample); }
+bool TelemetryBuffer::push(const HeightSample& sample) {
+  if (!(sample.height_m >= kMinHeightM && sample.height_m <= kMaxHeightM)) {  // NaN fails too
+    ++rejected_;
+    return false;
+  }
+  insert_sorted(hgt_, capacity_, sample);
+  return true;
+}
 
 void TelemetryBuffer::clear() noexcept {
   att_.clear();

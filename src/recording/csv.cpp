@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -64,6 +65,8 @@ std::optional<double> parse_double(std::string_view text) noexcept {
 }
 
 CsvTable CsvTable::read_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw CsvError(path + ": is a directory, expected a CSV file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CsvError(path + ": cannot open (" + std::strerror(errno) + ")");
   std::ostringstream ss;
@@ -79,6 +82,9 @@ CsvTable CsvTable::parse(std::string text, std::string name) {
   const std::string_view all(t.text_);
   std::vector<std::string_view> row;
   std::size_t pos = 0;
+  // A UTF-8 byte-order mark (spreadsheets write one) is not part of the first column's name.
+  constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
+  if (all.substr(0, kUtf8Bom.size()) == kUtf8Bom) pos = kUtf8Bom.size();
   int line_no = 0;
   bool have_header = false;
   while (pos < all.size()) {

@@ -27,6 +27,31 @@ void check_increasing(const CsvTable& t, std::size_t row, std::size_t col, std::
                std::to_string(prev) + " (rows must be in time order)");
 }
 
+// A cell that must lie in [lo, hi]: telemetry from a flight controller that is outside its
+// physical range is a corrupt or misread log, and must not reach the pipeline as a value
+// that wraps silently (roll 720°) or poisons the height (baro 1e308).
+double get_in_range(const CsvTable& t, std::size_t row, std::size_t col, double lo, double hi, const char* why) {
+  const double v = t.get_double(row, col);
+  if (v < lo || v > hi) {
+    std::string s;
+    append_fixed(s, v, 3);
+    std::string range = "[";
+    append_fixed(range, lo, 0);
+    range += ", ";
+    append_fixed(range, hi, 0);
+    range += "]";
+    t.fail(row, col, s + " is outside " + range + " (" + why + ")");
+  }
+  return v;
+}
+
+// Physical ranges of the telemetry columns (conventions: ZYX Tait–Bryan angles in degrees;
+// the barometric height above the take-off platform in metres).
+constexpr double kMaxRollDeg = 180.0;
+constexpr double kMaxPitchDeg = 90.0;
+constexpr double kMaxYawDeg = 360.0;  // 0…360 compass or ±180 both occur
+constexpr double kMinBaroM = -1000.0, kMaxBaroM = 20000.0;
+
 // All or none of a group of columns.
 bool require_group(const CsvTable& t, std::initializer_list<const char*> names) {
   std::size_t present = 0;
@@ -44,6 +69,7 @@ bool require_group(const CsvTable& t, std::initializer_list<const char*> names) 
 std::vector<FrameRow> parse_frames_csv(const CsvTable& t) {
   const std::size_t ci = t.require_column("index");
   const std::size_t ct = t.require_column("t_ns");
+  if (t.rows() == 0) throw CsvError(t.name() + ": no frame rows, only a header (an empty recording?)");
   std::vector<FrameRow> rows;
   rows.reserve(t.rows());
   for (std::size_t r = 0; r < t.rows(); ++r) {
@@ -90,13 +116,16 @@ TelemetryLog parse_telemetry_csv(const CsvTable& t) {
     if (n_att == 3) {
       if (!log.attitude.empty() && log.attitude.back().t_ns >= t_ns)
         t.fail(r, ct, "attitude sample at t_ns " + std::to_string(t_ns) + " not after the previous attitude sample");
-      log.attitude.push_back({t_ns, t.get_double(r, cr) * kRadPerDeg, t.get_double(r, cp) * kRadPerDeg,
-                              t.get_double(r, cy) * kRadPerDeg});
+      const double roll = get_in_range(t, r, cr, -kMaxRollDeg, kMaxRollDeg, "roll is within ±180°");
+      const double pitch = get_in_range(t, r, cp, -kMaxPitchDeg, kMaxPitchDeg, "pitch is within ±90°");
+      const double yaw = get_in_range(t, r, cy, -kMaxYawDeg, kMaxYawDeg, "yaw is within ±360°");
+      log.attitude.push_back({t_ns, roll * kRadPerDeg, pitch * kRadPerDeg, yaw * kRadPerDeg});
     }
     if (!t.cell(r, cb).empty()) {
       if (!log.height.empty() && log.height.back().t_ns >= t_ns)
         t.fail(r, ct, "baro sample at t_ns " + std::to_string(t_ns) + " not after the previous baro sample");
-      log.height.push_back({t_ns, t.get_double(r, cb)});
+      log.height.push_back(
+          {t_ns, get_in_range(t, r, cb, kMinBaroM, kMaxBaroM, "height above the take-off platform, metres")});
     }
     if (n_att == 0 && t.cell(r, cb).empty()) t.fail_row(r, "row has neither attitude nor baro_alt_m");
   }

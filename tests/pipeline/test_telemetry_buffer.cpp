@@ -165,5 +165,24 @@ TEST(TelemetryBuffer, HeightIsLinearAndStaleWhenFarFromSamples) {
   EXPECT_FALSE(buf.height_at(500 * kMs).fresh);  // 400 ms from either sample
 }
 
+TEST(TelemetryBuffer, ImplausibleSamplesAreDroppedAndCounted) {
+  TelemetryBuffer buf(TelemetryParams{});
+  EXPECT_TRUE(buf.push(att(0, 1, 2, 3)));
+  EXPECT_FALSE(buf.push(att(10, 720, 0, 0)));       // beyond ±180° roll: corrupt, not wrapped
+  EXPECT_FALSE(buf.push(att(10, 0, 95, 0)));        // beyond ±90° pitch
+  EXPECT_FALSE(buf.push(AttitudeSample{10 * kMs, std::nan(""), 0.0, 0.0}));
+  EXPECT_FALSE(buf.push(HeightSample{10 * kMs, 1e308}));
+  EXPECT_FALSE(buf.push(HeightSample{10 * kMs, std::nan("")}));
+  EXPECT_TRUE(buf.push(att(20, 4, 5, 6)));
+  EXPECT_TRUE(buf.push(HeightSample{20 * kMs, 50.0}));
+  EXPECT_EQ(buf.rejected_count(), 5u);
+  EXPECT_EQ(buf.attitude_count(), 2u);
+  EXPECT_EQ(buf.height_count(), 1u);
+  // The frame between the two good samples interpolates between them only.
+  const AttitudeAt a = buf.attitude_at(10 * kMs);
+  ASSERT_EQ(a.status, FixStatus::ok);
+  EXPECT_NEAR(a.attitude.roll_rad / kDeg, 2.5, 0.05);
+}
+
 }  // namespace
 }  // namespace tvp::pipeline

@@ -173,6 +173,44 @@ TEST(Telemetry, ValidationErrors) {
   EXPECT_DOUBLE_EQ(log.height[0].height_m, 7.5);
 }
 
+TEST(Telemetry, ValuesOutsideThePhysicalRangeAreErrorsNotWrappedOrKept) {
+  TempDir d;
+  const std::string p = d.file("telemetry.csv");
+  const std::string head = "t_ns,roll_deg,pitch_deg,yaw_deg,baro_alt_m\n10,0,0,0,5\n";
+  spit(p, head + "20,720,0,0,\n");  // would wrap silently to 0°
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'roll_deg' (2)", "720.000", "[-180, 180]"});
+  spit(p, head + "20,1e308,0,0,\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'roll_deg' (2)", "outside"});
+  spit(p, head + "20,0,95,0,\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'pitch_deg' (3)", "[-90, 90]"});
+  spit(p, head + "20,0,0,400,\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'yaw_deg' (4)"});
+  spit(p, head + "20,,,,1e308\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'baro_alt_m' (5)", "metres"});
+  // The limits themselves are valid (a compass yaw of 359°, pitch straight down).
+  spit(p, head + "20,-180,-90,359,19999\n");
+  const auto log = read_telemetry_csv(p);
+  ASSERT_EQ(log.attitude.size(), 2u);
+  EXPECT_DOUBLE_EQ(log.height.back().height_m, 19999.0);
+}
+
+TEST(Csv, MessagesNameTheRealProblem) {
+  TempDir d;
+  // A UTF-8 byte-order mark (spreadsheets write one) belongs to no column name.
+  const std::string frames = d.file("frames.csv");
+  spit(frames, "\xEF\xBB\xBFindex,t_ns\n0,100\n1,200\n");
+  const auto rows = read_frames_csv(frames);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].t_ns, 200);
+  // Only a header: the frames file is what is empty, not the video.
+  spit(frames, "index,t_ns\n");
+  expect_error([&] { read_frames_csv(frames); }, {frames, "no frame rows"});
+  // A directory where a CSV file is expected.
+  const std::string dir = d.file("telemetry.csv");
+  fs::create_directories(dir);
+  expect_error([&] { read_telemetry_csv(dir); }, {dir, "is a directory"});
+}
+
 TEST(Truth, RoundTripWithOptionalColumns) {
   TempDir d;
   std::vector<TruthRow> rows;

@@ -10,8 +10,9 @@
 
 namespace tvp::replay {
 
-Annotator::Annotator(std::string path, const config::Config& /*cfg*/, const geometry::CameraModel& /*camera*/)
-    : path_(std::move(path)) {
+Annotator::Annotator(std::string path, std::string name, const config::Config& /*cfg*/,
+                     const geometry::CameraModel& /*camera*/)
+    : path_(std::move(path)), name_(std::move(name)) {
   const std::string ext = std::filesystem::path(path_).extension().string();
   if (ext == ".mkv") {
     fourcc_ = cv::VideoWriter::fourcc('F', 'F', 'V', '1');
@@ -20,7 +21,7 @@ Annotator::Annotator(std::string path, const config::Config& /*cfg*/, const geom
   } else if (ext == ".mp4") {
     fourcc_ = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
   } else {
-    throw std::runtime_error(path_ + ": --video-out must end in .mkv, .avi or .mp4");
+    throw std::runtime_error(name_ + ": --video-out must end in .mkv, .avi or .mp4");
   }
 }
 
@@ -29,7 +30,7 @@ void Annotator::write(const cv::Mat& grey, const pipeline::FrameResult& r) {
   if (!writer_.isOpened()) {
     // The frame rate is only metadata; take it from the first two frames when possible.
     writer_.open(path_, cv::CAP_FFMPEG, fourcc_, fps_, grey.size(), true);
-    if (!writer_.isOpened()) throw std::runtime_error(path_ + ": cannot open the annotated video for writing");
+    if (!writer_.isOpened()) throw std::runtime_error(name_ + ": cannot open the annotated video for writing");
     t0_ns_ = f.t_ns;
   }
   cv::cvtColor(grey, bgr_, cv::COLOR_GRAY2BGR);
@@ -78,10 +79,19 @@ void Annotator::write(const cv::Mat& grey, const pipeline::FrameResult& r) {
     cv::putText(bgr_, text, {10, y}, cv::FONT_HERSHEY_SIMPLEX, fs, colour, thick, cv::LINE_AA);
   }
   writer_.write(bgr_);
+  ++frames_;
 }
 
 void Annotator::close() {
-  if (writer_.isOpened()) writer_.release();
+  if (!writer_.isOpened()) return;
+  writer_.release();
+  // Read the file back: a truncated file (full disk, I/O error) has fewer frames or none.
+  cv::VideoCapture check(path_, cv::CAP_FFMPEG);
+  int frames = 0;
+  while (check.isOpened() && check.grab()) ++frames;
+  if (frames != frames_)
+    throw std::runtime_error(name_ + ": the annotated video holds " + std::to_string(frames) + " of the " +
+                             std::to_string(frames_) + " frames written (disk full or an I/O error?)");
 }
 
 }  // namespace tvp::replay

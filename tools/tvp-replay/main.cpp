@@ -32,6 +32,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "annotate.hpp"
+#include "interrupt.hpp"
 #include "report.hpp"
 #include "tvp/config/config.hpp"
 #include "tvp/output/fix_outputs.hpp"
@@ -39,6 +40,7 @@
 #include "tvp/pipeline/pipeline.hpp"
 #include "tvp/recording/files.hpp"
 #include "tvp/recording/frames.hpp"
+#include "tvp/recording/output_files.hpp"
 #include "tvp/recording/recording.hpp"
 
 namespace fs = std::filesystem;
@@ -89,6 +91,84 @@ std::vector<tvp::recording::FrameRow> frames_from_video_rate(const std::string& 
   return rows;
 }
 
+/// Outputs of an earlier run into the same --out that this run replaces (plots without a
+/// reference must not survive beside new fixes).
+const std::vector<std::string> kOutputNames = {"fixes.csv",     "summary.json",        "summary.txt",
+                                               "north_east.png", "error_histogram.png", "error_vs_height.png",
+                                               "nmea.txt",       "mavlink.bin"};
+
+/// A directory that holds a recording (its frames.csv, video, and the fixes.csv the daemon
+/// sent live) must never receive replay outputs.
+bool is_recording_dir(const fs::path& dir) {
+  std::error_code ec;
+  return fs::exists(dir / tvp::recording::RecordingLayout::frames_csv, ec) ||
+         fs::exists(dir / tvp::recording::RecordingLayout::video_mkv, ec) ||
+         fs::exists(dir / tvp::recording::RecordingLayout::frames_dir, ec);
+}
+
+/// Every output is checked before the replay starts (a wrong --out must not fail only after
+/// an hour of replay), and no output may be an input of this run.
+/// Every output is checked before any input is read (a wrong --out must not fail only after
+/// an hour of replay), and no output may be an input of this run. out_dir: --out or its default.
+void check_outputs(const Options& o, const std::string& out_dir) {
+  const fs::path out(out_dir);
+  const bool rec_is_dir = fs::is_directory(o.recording);
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw std::runtime_error("--out " + out_dir + ": exists and is not a directory");
+  if (rec_is_dir && tvp::recording::same_file(out_dir, o.recording))
+    throw std::runtime_error(out_dir + ": is the recording itself; its fixes.csv (what the daemon sent) would be "
+                             "overwritten — give another --out");
+  if (fs::is_directory(out, ec) && is_recording_dir(out))
+    throw std::runtime_error(out_dir + ": holds a recording (frames.csv/video); its fixes.csv (what the daemon "
+                             "sent) would be overwritten — give another --out");
+  // The files this run reads besides the recording's own.
+  std::vector<std::string> inputs = {o.config, o.telemetry, o.frames, o.reference};
+  if (!rec_is_dir) inputs.push_back(o.recording);
+  for (const std::string& name : kOutputNames) {
+    const std::string target = (out / name).string();
+    for (const std::string& input : inputs)
+      if (!input.empty() && tvp::recording::same_file(target, input))
+        throw std::runtime_error("--out " + out_dir + ": would overwrite " + input +
+                                 ", an input of this run; give another --out");
+  }
+  if (o.video_out.empty()) return;
+  const fs::path v(o.video_out);
+  if (fs::is_directory(v, ec)) throw std::runtime_error("--video-out " + o.video_out + ": is a directory");
+  for (const std::string& input : inputs) {
+    if (!input.empty() && tvp::recording::same_file(o.video_out, input))
+      throw std::runtime_error("--video-out " + o.video_out + ": is an input of this run (" + input +
+                               "); give another file");
+  }
+  if (!rec_is_dir) return;
+  // Inside the recording: not one of its files (frames/ included), and no new video.*,
+  // which would become the recording's video on the next read.
+  for (const auto& e : fs::directory_iterator(o.recording, ec)) {
+    if (tvp::recording::same_file(o.video_out, e.path().string()) ||
+        (e.is_directory() && tvp::recording::is_within(o.video_out, e.path().string())))
+      throw std::runtime_error("--video-out " + o.video_out + ": is an input of this run (" + e.path().string() +
+                               "); give another file");
+  }
+  if (tvp::recording::same_file(v.parent_path().empty() ? "." : v.parent_path().string(), o.recording) &&
+      v.stem() == "video")
+    throw std::runtime_error("--video-out " + o.video_out + ": would add a video.* to the recording " + o.recording +
+                             " (its frames); give another name");
+}
+
+/// The reference must overlap the flight in time, else every statistic would be empty.
+void check_reference_overlap(const std::string& path, const std::vector<tvp::recording::TruthRow>& truth,
+                             const std::vector<tvp::recording::FrameRow>& frames) {
+  if (truth.empty()) throw std::runtime_error(path + ": no reference rows");
+  const auto [lo, hi] = std::minmax_element(truth.begin(), truth.end(),
+                                            [](const auto& a, const auto& b) { return a.t_ns < b.t_ns; });
+  if (hi->t_ns < frames.front().t_ns || lo->t_ns > frames.back().t_ns) {
+    auto s = [](std::int64_t t) { return std::to_string(static_cast<double>(t) * 1e-9); };
+    throw std::runtime_error(path + ": covers t = " + s(lo->t_ns) + " … " + s(hi->t_ns) + " s, the flight " +
+                             s(frames.front().t_ns) + " … " + s(frames.back().t_ns) +
+                             " s: no overlap (a reference of another flight, or another clock?)");
+  }
+}
+
 Inputs open_inputs(const Options& o) {
   Inputs in;
   std::vector<tvp::config::Override> overrides;
@@ -96,8 +176,18 @@ Inputs open_inputs(const Options& o) {
 
   const fs::path rec(o.recording);
   if (!fs::exists(rec)) throw std::runtime_error(o.recording + ": no such recording directory or video file");
+  if (!o.config.empty() && fs::is_directory(o.config))
+    throw std::runtime_error("--config " + o.config + ": is a directory; give the configuration file (e.g. " +
+                             (fs::path(o.config) / "config.toml").string() + ")");
+  in.out_dir = !o.out.empty()             ? o.out
+               : fs::is_directory(rec) ? (rec / "replay").string()
+                                       : (rec.parent_path() / (rec.stem().string() + ".replay")).string();
+  check_outputs(o, in.out_dir);
   std::string config_path = o.config;
   if (fs::is_directory(rec)) {
+    if (!o.frames.empty())
+      throw std::runtime_error("--frames " + o.frames + ": only for a plain video; the recording " + o.recording +
+                               " has its own frames.csv");
     in.reader = std::make_unique<tvp::recording::RecordingReader>(rec.string());
     in.video = in.reader->video_path();
     in.frames = in.reader->frames();
@@ -106,7 +196,6 @@ Inputs open_inputs(const Options& o) {
       config_path = in.reader->config_path();
       if (config_path.empty()) throw std::runtime_error(o.recording + ": no config.toml; give one with --config FILE");
     }
-    in.out_dir = o.out.empty() ? (rec / "replay").string() : o.out;
   } else {
     in.video = rec.string();
     if (o.telemetry.empty()) throw std::runtime_error(o.recording + ": a plain video needs --telemetry FILE");
@@ -117,16 +206,13 @@ Inputs open_inputs(const Options& o) {
       if (!fs::exists(config_path)) throw std::runtime_error(o.recording + ": give the configuration with --config FILE");
     }
     in.source = tvp::recording::FrameSource::open(in.video);
-    in.out_dir = o.out.empty() ? (rec.parent_path() / (rec.stem().string() + ".replay")).string() : o.out;
   }
   if (in.frames.empty()) throw std::runtime_error(in.video + ": no frames");
-  std::error_code ec;
-  if (fs::is_directory(rec) && fs::exists(in.out_dir) && fs::equivalent(in.out_dir, rec, ec)) {
-    throw std::runtime_error(in.out_dir + ": is the recording itself; its fixes.csv (what the daemon sent) would be "
-                             "overwritten — give another --out");
-  }
   in.cfg = tvp::config::load_file(config_path, overrides);
-  if (!o.reference.empty()) in.truth = tvp::recording::read_truth_csv(o.reference);
+  if (!o.reference.empty()) {
+    in.truth = tvp::recording::read_truth_csv(o.reference);
+    check_reference_overlap(o.reference, in.truth, in.frames);
+  }
   return in;
 }
 
@@ -153,71 +239,15 @@ bool next_frame(Inputs& in, cv::Mat& grey, std::int64_t& t_ns) {
   return true;
 }
 
-/// Outputs go to temporary names and are renamed together at the end.
-class StagedOutputs {
- public:
-  explicit StagedOutputs(std::string dir) : dir_(std::move(dir)) {
-    // Staged beside DIR, so that a failed run does not even create DIR.
-    const fs::path d = fs::absolute(fs::path(dir_)).lexically_normal();
-    const fs::path parent = d.has_filename() ? d.parent_path() : d.parent_path().parent_path();
-    const std::string name = d.has_filename() ? d.filename().string() : d.parent_path().filename().string();
-    tmp_ = parent / ("." + name + ".tvp-replay-" + std::to_string(::getpid()));
-    fs::remove_all(tmp_);
-    fs::create_directories(tmp_);
-  }
-  ~StagedOutputs() {
-    std::error_code ec;
-    fs::remove_all(tmp_, ec);
-    for (const auto& [tmp, final_path] : extra_) fs::remove(tmp, ec);
-  }
-  std::string staged(const std::string& name) const { return (tmp_ / name).string(); }
-  /// A file outside DIR (the annotated video): staged beside it with the same extension,
-  /// because OpenCV picks the container from the extension.
-  std::string staged_external(const std::string& final_path) {
-    const fs::path p(final_path);
-    if (!p.parent_path().empty()) fs::create_directories(p.parent_path());
-    const fs::path tmp = p.parent_path() / ("." + p.stem().string() + ".partial" + p.extension().string());
-    extra_.emplace_back(tmp, p);
-    return tmp.string();
-  }
-  void commit() {
-    fs::create_directories(dir_);
-    // Outputs of an earlier run that this one does not produce (plots without a
-    // reference) must not survive next to the new ones.
-    for (const char* name : {"fixes.csv", "summary.json", "summary.txt", "north_east.png", "error_histogram.png",
-                             "error_vs_height.png", "nmea.txt", "mavlink.bin"}) {
-      std::error_code ec;
-      fs::remove(fs::path(dir_) / name, ec);
-    }
-    for (const auto& e : fs::directory_iterator(tmp_)) fs::rename(e.path(), fs::path(dir_) / e.path().filename());
-    for (const auto& [tmp, final_path] : extra_) fs::rename(tmp, final_path);
-    extra_.clear();
-  }
-  const std::string& dir() const { return dir_; }
-
- private:
-  std::string dir_;
-  fs::path tmp_;
-  std::vector<std::pair<fs::path, fs::path>> extra_;
-};
-
 /// The serial byte stream the daemon would have written to one port, as a file.
 class FileSink final : public tvp::output::ByteSink {
  public:
-  explicit FileSink(const std::string& path) : path_(path), out_(path, std::ios::binary) {
-    if (!out_) throw std::runtime_error(path + ": cannot create");
-  }
-  void write(std::span<const std::uint8_t> bytes) override {
-    out_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  }
-  void close() {
-    out_.close();
-    if (!out_) throw std::runtime_error(path_ + ": write failed");
-  }
+  explicit FileSink(const std::string& path) : file_(path, "tvp-replay") {}
+  void write(std::span<const std::uint8_t> bytes) override { file_.write(bytes); }
+  void close() { file_.commit(); }
 
  private:
-  std::string path_;
-  std::ofstream out_;
+  tvp::recording::AtomicFile file_;
 };
 
 class Progress {
@@ -297,7 +327,7 @@ int run(const Options& o) {
     throw std::runtime_error(cfg.path + ": " + e.what());
   }
   tvp::pipeline::Pipeline& pipe = *pipe_storage;
-  StagedOutputs out(in.out_dir);
+  tvp::recording::StagedDirectory out(in.out_dir, "tvp-replay");
   tvp::recording::FixesCsvWriter fixes_csv(out.staged("fixes.csv"));
 
   // The bytes the daemon would send to the flight controller ([outputs]). A replay has no
@@ -308,8 +338,12 @@ int run(const Options& o) {
   if (cfg.outputs.nmea) nmea_sink.emplace(out.staged("nmea.txt"));
   if (cfg.outputs.mavlink) mavlink_sink.emplace(out.staged("mavlink.bin"));
 
+  std::optional<tvp::recording::PendingFile> video_file;
   std::optional<tvp::replay::Annotator> annotator;
-  if (!o.video_out.empty()) annotator.emplace(out.staged_external(o.video_out), cfg, pipe.camera());
+  if (!o.video_out.empty()) {
+    video_file.emplace(o.video_out, "tvp-replay");
+    annotator.emplace(video_file->temp_path(), o.video_out, cfg, pipe.camera());
+  }
 
   const std::size_t n = in.frames.size();
   std::vector<tvp::Fix> fixes;
@@ -330,9 +364,14 @@ int run(const Options& o) {
     const auto d0 = std::chrono::steady_clock::now();
     if (!next_frame(in, grey, t)) break;
     const auto d1 = std::chrono::steady_clock::now();
+    tvp::tools::InterruptGuard::check();
     if (i == 0 && (grey.cols != pipe.camera().width_px() || grey.rows != pipe.camera().height_px())) {
+      // Name the file the size came from: the calibration when there is one.
+      const std::string size_from = cfg.camera.calibration_file.empty()
+                                        ? "[camera] in " + cfg.path
+                                        : "the calibration " + cfg.camera.resolved_calibration_path;
       throw std::runtime_error(in.video + ": frames are " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
-                               " but [camera] in " + cfg.path + " is " + std::to_string(pipe.camera().width_px()) + "x" +
+                               " but " + size_from + " is " + std::to_string(pipe.camera().width_px()) + "x" +
                                std::to_string(pipe.camera().height_px()));
     }
     while (ia < in.telemetry.attitude.size() && in.telemetry.attitude[ia].t_ns <= t + lookahead_ns) {
@@ -373,7 +412,7 @@ int run(const Options& o) {
   fixes_csv.close();
   if (nmea_sink) nmea_sink->close();
   if (mavlink_sink) mavlink_sink->close();
-  if (annotator) annotator->close();
+  if (annotator) annotator->close();  // checks that every frame reached the file
 
   std::optional<tvp::pipeline::Evaluation> eval;
   if (reference) eval = tvp::pipeline::evaluate(fixes, *reference);
@@ -389,19 +428,16 @@ int run(const Options& o) {
   info.hold_s = cfg.smoothing.hold_s;
   const nlohmann::json summary = tvp::replay::make_summary(info, fixes, facts, eval, visibility);
   const std::string table = tvp::replay::summary_table(summary);
-  {
-    std::ofstream js(out.staged("summary.json"));
-    js << summary.dump(2) << "\n";
-    std::ofstream tx(out.staged("summary.txt"));
-    tx << table;
-    if (!js || !tx) throw std::runtime_error(out.dir() + ": cannot write the summary");
-  }
+  tvp::recording::write_file_atomically(out.staged("summary.json"), summary.dump(2) + "\n", "tvp-replay");
+  tvp::recording::write_file_atomically(out.staged("summary.txt"), table, "tvp-replay");
   const auto plots = tvp::replay::write_plots(out.staged(""), fixes, eval, reference ? &*reference : nullptr);
-  out.commit();
+  tvp::tools::InterruptGuard::check();
+  out.commit(kOutputNames);
+  if (video_file) video_file->commit();
 
   if (!o.quiet) {
     std::cout << table;
-    std::cout << "outputs       " << out.dir() << "/ fixes.csv summary.json summary.txt";
+    std::cout << "outputs       " << out.final_dir() << "/ fixes.csv summary.json summary.txt";
     if (cfg.outputs.nmea) std::cout << " nmea.txt";
     if (cfg.outputs.mavlink) std::cout << " mavlink.bin";
     for (const auto& p : plots) std::cout << " " << p;
@@ -434,8 +470,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  tvp::tools::InterruptGuard interrupts;
   try {
     return run(o);
+  } catch (const tvp::tools::Interrupted& e) {
+    if (!o.quiet && ::isatty(STDERR_FILENO) == 1) std::fputc('\n', stderr);
+    std::fprintf(stderr, "tvp-replay: %s\n", e.what());
+    return e.exit_code();
   } catch (const std::exception& e) {
     if (!o.quiet && ::isatty(STDERR_FILENO) == 1) std::fputc('\n', stderr);  // end a progress line
     std::fprintf(stderr, "tvp-replay: error: %s\n", e.what());

@@ -9,6 +9,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tvp/recording/output_files.hpp"
+
 namespace tvp::replay {
 namespace {
 
@@ -42,13 +44,18 @@ void text_centered(cv::Mat& img, const std::string& s, cv::Point c, double scale
 cv::Mat make_canvas(int width_px, int height_px) { return cv::Mat(height_px, width_px, CV_8UC3, cv::Scalar(255, 255, 255)); }
 
 void write_png(const std::string& path, const cv::Mat& image) {
+  // Encode in memory and write through AtomicFile: cv::imwrite reports success for a file
+  // the disk cut short.
+  std::vector<std::uint8_t> png;
   bool ok = false;
   try {
-    ok = cv::imwrite(path, image);
+    ok = cv::imencode(".png", image, png);
   } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": cannot write PNG: " + e.what());
+    throw std::runtime_error(path + ": cannot encode PNG: " + e.what());
   }
-  if (!ok) throw std::runtime_error(path + ": cannot write PNG");
+  if (!ok) throw std::runtime_error(path + ": cannot encode PNG");
+  recording::write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()),
+                                   "tvp-replay");
 }
 
 void draw_chart(cv::Mat& canvas, const cv::Rect& area, const ChartSpec& spec, const std::vector<Series>& series) {

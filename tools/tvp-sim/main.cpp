@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -19,7 +20,9 @@
 #include <toml++/toml.h>
 
 #include "tvp/config/config.hpp"
+#include "interrupt.hpp"
 #include "tvp/recording/csv.hpp"
+#include "tvp/recording/output_files.hpp"
 #include "tvp/recording/recording.hpp"
 #include "tvp/sim/flight.hpp"
 #include "tvp/sim/random.hpp"
@@ -123,8 +126,52 @@ void write_calibration(const std::string& path, const tvp::geometry::Intrinsics&
      << "distortion_coefficients" << D;
 }
 
-int run(const Args& a) {
+// Every number on the command line is checked before anything is rendered: a NaN, a
+// negative duration or a zero frame rate is a mistake to report, not to replace silently.
+void check_number(const char* flag, double v, double lo, double hi, bool lo_open = false) {
+  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+  if (ok) return;
+  std::ostringstream os;
+  os << flag << " " << v << ": expected a number " << (lo_open ? "> " : ">= ") << lo;
+  if (std::isfinite(hi)) os << " and <= " << hi;
+  throw std::runtime_error(os.str());
+}
+
+void check_args(const Args& a, bool duration_given) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (duration_given) check_number("--duration-s", a.duration_s, 0.0, 24.0 * 3600.0, true);
+  check_number("--fps", a.fps, 0.0, 1000.0, true);
+  check_number("--height-m", a.height_m, 0.0, 100000.0, true);
+  check_number("--start-height-m", a.start_height_m, 0.0, 100000.0, true);
+  check_number("--end-height-m", a.end_height_m, 0.0, 100000.0, true);
+  check_number("--yaw-deg", a.yaw_deg, -360.0, 360.0);
+  check_number("--rock-deg", a.rock_deg, 0.0, 45.0);
+  check_number("--rock-hz", a.rock_hz, 0.0, 100.0, true);
+  check_number("--drift", a.drift, 0.0, kInf);
+  check_number("--sensor-noise-dn", a.sensor_noise_dn, 0.0, 255.0);
+  check_number("--exposure-ms", a.exposure_ms, 0.0, 1000.0);
+  check_number("--psf-px", a.psf_px, 0.0, 100.0);
+  check_number("--telemetry-latency-ms", a.telemetry_latency_ms, -1000.0, 1000.0);
+  if (!(a.drop_frames >= 0.0 && a.drop_frames < 1.0)) throw std::runtime_error("--drop-frames must be in [0, 1)");
+  if (a.threads < 1) throw std::runtime_error("--threads " + std::to_string(a.threads) + ": expected >= 1");
+  if (a.max_supersample < 1)
+    throw std::runtime_error("--max-supersample " + std::to_string(a.max_supersample) + ": expected >= 1");
+  if (a.width_px < 0 || a.height_px < 0) throw std::runtime_error("--width and --height must be > 0");
+}
+
+int run(const Args& a, bool duration_given) {
   using namespace tvp;
+  check_args(a, duration_given);
+  // The recording is rendered under a hidden name beside --out and renamed when complete,
+  // so --out never holds half a recording (an interrupted render leaves nothing that blocks
+  // a rerun). --out must be new or empty.
+  {
+    std::error_code ec;
+    if (fs::exists(fs::path(a.out) / recording::RecordingLayout::frames_csv, ec))
+      throw std::runtime_error("--out " + a.out + ": already holds a recording (frames.csv exists); choose a new directory");
+    if (fs::exists(a.out, ec) && (!fs::is_directory(a.out, ec) || !fs::is_empty(a.out, ec)))
+      throw std::runtime_error("--out " + a.out + ": exists and is not an empty directory; choose a new one");
+  }
   const auto kind = sim::scenario_from_string(a.scenario);
   if (!kind) throw std::runtime_error("--scenario " + a.scenario + ": expected hover, landing, leave, no-target or keyframes");
   if (a.noise_model != "paper" && a.noise_model != "none")
@@ -193,7 +240,6 @@ int run(const Args& a) {
       throw std::runtime_error("--attitude-gap " + g + ": expected START_S,DURATION_S (e.g. 3.5,0.2)");
     timing.attitude_gaps.push_back({*start, *len});
   }
-  if (!(a.drop_frames >= 0.0 && a.drop_frames < 1.0)) throw std::runtime_error("--drop-frames must be in [0, 1)");
   const std::vector<std::int64_t> t_ns = sim::frame_times_ns(timing, duration_s, a.seed);
   if (t_ns.empty()) throw std::runtime_error("--duration-s gives no frames at this --fps");
   sim::TelemetryNoise noise;
@@ -202,13 +248,14 @@ int run(const Args& a) {
       sim::make_telemetry(*trajectory, timing, noise, t_ns.front(), t_ns.back(), a.seed);
   const sim::GainSchedule gain(duration_s, !a.no_gain_changes, a.seed);
 
-  fs::create_directories(a.out);
-  recording::VideoFormat format = recording::VideoFormat::png_sequence;
-  if (a.format == "mkv" || (a.format == "auto" && recording::ffv1_round_trip_works(a.out)))
-    format = recording::VideoFormat::ffv1_mkv;
-  else if (a.format != "auto" && a.format != "png")
+  if (a.format != "auto" && a.format != "png" && a.format != "mkv")
     throw std::runtime_error("--format " + a.format + ": expected auto, mkv or png");
-  recording::RecordingWriter writer(a.out, {format, camera.width_px(), camera.height_px(), a.fps});
+  recording::StagedDirectory staging(a.out, "tvp-sim");
+  const std::string dir = staging.staging_dir();
+  recording::VideoFormat format = recording::VideoFormat::png_sequence;
+  if (a.format == "mkv" || (a.format == "auto" && recording::ffv1_round_trip_works(dir)))
+    format = recording::VideoFormat::ffv1_mkv;
+  recording::RecordingWriter writer(dir, {format, camera.width_px(), camera.height_px(), a.fps});
 
   std::vector<recording::TruthRow> truth;
   truth.reserve(t_ns.size());
@@ -219,6 +266,7 @@ int run(const Args& a) {
   cv::Mat frame;
   const auto at = [&](std::int64_t t) { return static_cast<double>(t - timing.t0_ns) * 1e-9; };
   for (std::size_t i = 0; i < t_ns.size(); ++i) {
+    tools::InterruptGuard::check();
     const double ts = at(t_ns[i]);
     sim::FrameParams fp;
     fp.pose = trajectory->pose(ts);
@@ -240,11 +288,13 @@ int run(const Args& a) {
   std::string calibration_name;
   if (!cfg.camera.calibration_file.empty()) {
     calibration_name = "camera.yml";
-    write_calibration((fs::path(a.out) / calibration_name).string(), camera.intrinsics());
+    write_calibration((fs::path(dir) / calibration_name).string(), camera.intrinsics());
   }
   writer.write_config(recording_config_text(cfg, calibration_name, a.config, a));
   writer.close();
-  recording::write_truth_csv((fs::path(a.out) / recording::RecordingLayout::truth_csv).string(), truth);
+  recording::write_truth_csv((fs::path(dir) / recording::RecordingLayout::truth_csv).string(), truth);
+  tools::InterruptGuard::check();
+  staging.commit_as_new();
 
   std::vector<double> sorted = render_ms;
   std::sort(sorted.begin(), sorted.end());
@@ -302,8 +352,12 @@ int main(int argc, char** argv) {
   app.add_flag("--no-distractors", a.no_distractors, "plain ground: no lines, rectangles, helipad, tree shadows");
   app.add_flag("--shadow-on-target", a.shadow_on_target, "a mast's shadow across part of the target");
   CLI11_PARSE(app, argc, argv);
+  tvp::tools::InterruptGuard interrupts;
   try {
-    return run(a);
+    return run(a, app.count("--duration-s") > 0);
+  } catch (const tvp::tools::Interrupted& e) {
+    std::fprintf(stderr, "tvp-sim: %s\n", e.what());
+    return e.exit_code();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tvp-sim: %s\n", e.what());
     return 1;

@@ -19,6 +19,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "tvp/detector/detector.hpp"
+#include "tvp/recording/output_files.hpp"
 #include "tvp/target/target.hpp"
 
 namespace {
@@ -40,8 +41,7 @@ std::string arrow_points(double cx_mm, double cy_mm, double side_mm) {
 void write_svg(const fs::path& path, const tvp::target::TargetSpec& spec, TargetKind which) {
   const double side_mm = 1000.0 * tvp::target::side_m(spec, which);
   const double c = 0.5 * side_mm;
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path.string());
+  std::ostringstream f;
   f.precision(10);
   f << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
     << "<!-- tvp cooperative target (" << (which == TargetKind::big ? "big, small nested" : "small")
@@ -57,6 +57,7 @@ void write_svg(const fs::path& path, const tvp::target::TargetSpec& spec, Target
       << "  <polygon fill=\"#000000\" points=\"" << arrow_points(c, c, s_mm) << "\"/>\n";
   }
   f << "</svg>\n";
+  tvp::recording::write_file_atomically(path.string(), f.str(), "tvp-target");
 }
 
 // A TOML float (always with a decimal point: "3" would be a TOML integer).
@@ -68,8 +69,21 @@ std::string toml_float(double v) {
   return s;
 }
 
+// Encoded in memory and written through AtomicFile (cv::imwrite reports success for a
+// file the disk cut short).
 void write_png(const fs::path& path, const cv::Mat& img) {
-  if (!cv::imwrite(path.string(), img)) throw std::runtime_error("cannot write " + path.string());
+  std::vector<std::uint8_t> png;
+  if (!cv::imencode(".png", img, png)) throw std::runtime_error("cannot encode " + path.string());
+  tvp::recording::write_file_atomically(path.string(),
+                                        std::string_view(reinterpret_cast<const char*>(png.data()), png.size()),
+                                        "tvp-target");
+}
+
+// Print rasters over this side are refused (a 3 m target at 1200 dpi would be 141 732 px).
+constexpr int kMaxPrintPx = 16384;
+
+int print_px(const tvp::target::TargetSpec& spec, TargetKind k, double dpi) {
+  return static_cast<int>(std::lround(tvp::target::side_m(spec, k) / 0.0254 * dpi));
 }
 
 }  // namespace
@@ -94,22 +108,32 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
+    // Everything is checked before the first file is written, and the files are written
+    // into a staging directory moved into --out only when all of them are complete.
     tvp::target::validate(spec);
-    const fs::path out(out_dir);
-    fs::create_directories(out);
+    if (!(std::isfinite(fov_x_deg) && fov_x_deg > 0.0 && fov_x_deg < 180.0))
+      throw std::runtime_error("--fov-x-deg " + std::to_string(fov_x_deg) + ": expected a number in (0, 180)");
+    if (width_px < 1 || height_px < 1) throw std::runtime_error("--width-px and --height-px must be >= 1");
+    if (print_dpi > 0) {
+      for (const TargetKind k : {TargetKind::big, TargetKind::small}) {
+        const int n = print_px(spec, k, print_dpi);
+        if (n > kMaxPrintPx) {
+          throw std::runtime_error("--print-dpi " + std::to_string(print_dpi) + " gives " + std::to_string(n) +
+                                   " px per side for the " + (k == TargetKind::big ? "big" : "small") +
+                                   " target (limit " + std::to_string(kMaxPrintPx) +
+                                   "): lower it, or print the SVG (vector, physical size)");
+        }
+      }
+    }
+    tvp::recording::StagedDirectory staging(out_dir, "tvp-target");
+    const fs::path out(staging.staging_dir());
     write_png(out / "big.png", tvp::target::render_pattern(spec, TargetKind::big, png_px, 4));
     write_png(out / "small.png", tvp::target::render_pattern(spec, TargetKind::small, small_png_px, 4));
     write_svg(out / "target_big.svg", spec, TargetKind::big);
     write_svg(out / "target_small.svg", spec, TargetKind::small);
     if (print_dpi > 0) {
       for (const TargetKind k : {TargetKind::big, TargetKind::small}) {
-        const double side_in = tvp::target::side_m(spec, k) / 0.0254;
-        const int n = static_cast<int>(std::lround(side_in * print_dpi));
-        if (n > 16384) {
-          throw std::runtime_error("--print-dpi " + std::to_string(print_dpi) + " gives " + std::to_string(n) +
-                                   " px per side for the " + (k == TargetKind::big ? "big" : "small") +
-                                   " target (limit 16384): lower it, or print the SVG (vector, physical size)");
-        }
+        const int n = print_px(spec, k, print_dpi);
         write_png(out / (k == TargetKind::big ? "print_big.png" : "print_small.png"),
                   tvp::target::render_pattern(spec, k, n, 2));
       }
@@ -126,8 +150,7 @@ int main(int argc, char** argv) {
       write_png(out / "templates.png", sheet);
     }
     {
-      std::ofstream f(out / "target.toml");
-      if (!f) throw std::runtime_error("cannot write " + (out / "target.toml").string());
+      std::ostringstream f;
       f.precision(10);
       f << "# Target definition written by tvp-target (config/tvpd.toml schema, [target] table).\n"
         << "[target]\n"
@@ -135,7 +158,9 @@ int main(int argc, char** argv) {
         << "big_size_m = " << toml_float(spec.big_size_m) << "\n"
         << "# Printed side length of the small target nested at the big target's centre, metres.\n"
         << "small_size_m = " << toml_float(spec.small_size_m) << "\n";
+      tvp::recording::write_file_atomically((out / "target.toml").string(), f.str(), "tvp-target");
     }
+    staging.commit({});
     // Usable heights with the given camera (pinhole, nadir view): the apparent side is
     // fx·side/h; a target is detectable from 10 px and must fit in the image (side <= the
     // image height axis-aligned, its diagonal for any rotation).
@@ -149,7 +174,7 @@ int main(int argc, char** argv) {
                   fx * side / height_px, fx * side * std::sqrt(2.0) / height_px);
     }
     std::printf("wrote big.png small.png target_big.svg target_small.svg templates.png target.toml to %s\n",
-                out.string().c_str());
+                out_dir.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tvp-target: %s\n", e.what());
     return 1;

@@ -61,8 +61,9 @@ class Pipeline {
   /// detector parameter the detector rejects).
   explicit Pipeline(const config::Config& cfg);
 
-  void push(const AttitudeSample& sample) { telemetry_.push(sample); }
-  void push(const HeightSample& sample) { telemetry_.push(sample); }
+  /// False when the sample is implausible and was dropped (TelemetryBuffer::push).
+  bool push(const AttitudeSample& sample) { return telemetry_.push(sample); }
+  bool push(const HeightSample& sample) { return telemetry_.push(sample); }
 
   /// grey: CV_8UC1 frame of the configured size; t_ns: its exposure midpoint. Frames in
   /// time order. The reference stays valid until the next call.

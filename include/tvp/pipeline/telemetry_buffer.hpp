@@ -51,8 +51,15 @@ class TelemetryBuffer {
   explicit TelemetryBuffer(const TelemetryParams& params, std::size_t capacity = 1024);
 
   /// Samples may arrive out of order; a sample with the time of an existing one replaces it.
-  void push(const AttitudeSample& sample);
-  void push(const HeightSample& sample);
+  /// A sample outside the physical range (non-finite, |roll| > π, |pitch| > π/2, |yaw| > 2π,
+  /// a height outside [kMinHeightM, kMaxHeightM]) is a corrupt message, not a measurement:
+  /// it is dropped and counted (rejected_count), returns false, and never reaches a fix.
+  bool push(const AttitudeSample& sample);
+  bool push(const HeightSample& sample);
+  /// Barometric heights beyond these (metres above the take-off platform) are corrupt.
+  static constexpr double kMinHeightM = -1000.0;
+  static constexpr double kMaxHeightM = 20000.0;
+  std::uint64_t rejected_count() const noexcept { return rejected_; }
   void clear() noexcept;
 
   AttitudeAt attitude_at(std::int64_t frame_t_ns) const noexcept;
@@ -78,6 +85,7 @@ class TelemetryBuffer {
   std::size_t capacity_;
   std::vector<Att> att_;  // sorted by t_ns
   std::vector<HeightSample> hgt_;
+  std::uint64_t rejected_ = 0;
 };
 
 }  // namespace tvp::pipeline
