@@ -6,6 +6,7 @@ set(TVP_STAGES
   detector    # binarise → segment → normalised correlation; search modes
   sim         # synthetic flight renderer with exact truth (used by tools and tests)
   recording   # recording directories and CSV files (conventions.md)
+  capture     # frame sources: the pure interface, then its backends (V4L2, libcamera, file)
   link        # MAVLink 2 and NMEA 0183 encoders/parsers (pure)
   output      # per-fix FC output streams (NMEA epochs, MAVLink frames) at their rates
   config      # TOML configuration with file/line/key errors
