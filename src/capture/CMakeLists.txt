@@ -13,3 +13,12 @@ if(TVP_HAVE_VIDEODEV2)
     PUBLIC_DEPS tvp::capture)
 endif()
 
+# Recordings and video files, through tvp::recording (OpenCV); its own target keeps the
+# interface OpenCV-free.
+if(TARGET tvp::recording)
+  tvp_add_library(capture_file
+    SOURCES file/file_device.cpp
+    PUBLIC_DEPS tvp::capture
+    PRIVATE_DEPS tvp::recording opencv_core)
+endif()
+

@@ -7,3 +7,7 @@ target_include_directories(test_capture_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 
 tvp_add_test(test_capture_luma SOURCES test_luma.cpp DEPS tvp::capture opencv_core opencv_imgproc)
 
+if(TARGET tvp::capture_file)
+  tvp_add_test(test_capture_file SOURCES test_file_source.cpp DEPS tvp::capture_file tvp::recording opencv_core)
+endif()
+
