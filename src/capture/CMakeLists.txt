@@ -13,6 +13,22 @@ if(TVP_HAVE_VIDEODEV2)
     PUBLIC_DEPS tvp::capture)
 endif()
 
+# libcamera: AUTO builds it when pkg-config finds libcamera (Debian 12: libcamera-dev 0.0.3).
+set(TVP_LIBCAMERA AUTO CACHE STRING "Build the libcamera capture backend: AUTO, ON or OFF")
+set_property(CACHE TVP_LIBCAMERA PROPERTY STRINGS AUTO ON OFF)
+if(TVP_LIBCAMERA STREQUAL "ON" AND NOT LIBCAMERA_FOUND)
+  message(FATAL_ERROR "TVP_LIBCAMERA=ON but pkg-config finds no libcamera (install libcamera-dev)")
+endif()
+if(NOT TVP_LIBCAMERA STREQUAL "OFF" AND LIBCAMERA_FOUND)
+  tvp_add_library(capture_libcamera
+    SOURCES libcamera/libcamera_device.cpp
+    PUBLIC_DEPS tvp::capture
+    PRIVATE_DEPS PkgConfig::LIBCAMERA)
+  message(STATUS "capture: libcamera backend ${LIBCAMERA_VERSION}")
+else()
+  message(STATUS "capture: libcamera backend not built (TVP_LIBCAMERA=${TVP_LIBCAMERA})")
+endif()
+
 # Recordings and video files, through tvp::recording (OpenCV); its own target keeps the
 # interface OpenCV-free.
 if(TARGET tvp::recording)

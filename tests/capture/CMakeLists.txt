@@ -11,3 +11,6 @@ if(TARGET tvp::capture_file)
   tvp_add_test(test_capture_file SOURCES test_file_source.cpp DEPS tvp::capture_file tvp::recording opencv_core)
 endif()
 
+if(TARGET tvp::capture_libcamera)
+  tvp_add_test(test_capture_libcamera SOURCES test_libcamera.cpp DEPS tvp::capture_libcamera)
+endif()
