@@ -38,3 +38,14 @@ if(TARGET tvp::recording)
     PRIVATE_DEPS tvp::recording opencv_core)
 endif()
 
+# open_source(): the one entry point that picks a backend from CaptureParams::source.
+tvp_add_library(capture_open
+  SOURCES open.cpp
+  PUBLIC_DEPS tvp::capture)
+foreach(backend v4l2 libcamera file)
+  if(TARGET tvp::capture_${backend})
+    string(TOUPPER ${backend} upper)
+    target_link_libraries(tvp_capture_open PRIVATE tvp::capture_${backend})
+    target_compile_definitions(tvp_capture_open PRIVATE TVP_CAPTURE_HAVE_${upper}=1)
+  endif()
+endforeach()
