@@ -143,6 +143,7 @@ class ThreadedSource final : public FrameSource, FrameOwner {
       const int r = device_->dequeue(f, std::min<nanoseconds>(kDequeueSlice, options_.stall_timeout));
       device_errored_.store(device_->errored());
       if (r == 0) {
+        if (in_outage_) recovered();
         const std::uint32_t gap = sequence_.gap(f.sequence);
         dropped_driver_.fetch_add(gap);
         if (auto displaced = mailbox_.publish(f, gap)) device_->release(displaced->slot);
@@ -172,11 +173,23 @@ class ThreadedSource final : public FrameSource, FrameOwner {
     }
   }
 
+  // One outage = one event: from the loss until the first frame after a reopen. A device
+  // that reopens but delivers nothing (still stalled, or gone again) continues the outage:
+  // no new loss for the consumer, no new log line, and the backoff keeps growing.
   void lose(const std::string& reason) {
-    losses_.fetch_add(1);
-    set_error(reason);
-    log(LogLevel::warning, "lost (" + reason + "); closing and reopening");
-    if (auto stale = mailbox_.post_loss()) device_->release(stale->slot);
+    if (!in_outage_) {
+      in_outage_ = true;
+      outage_start_ns_ = monotonic_now_ns();
+      attempts_ = 0;
+      backoff_ = options_.reopen.initial;
+      last_reopen_error_.clear();
+      losses_.fetch_add(1);
+      set_error(reason);
+      log(LogLevel::warning, "lost (" + reason + "); closing and reopening");
+      if (auto stale = mailbox_.post_loss()) device_->release(stale->slot);
+    } else {
+      log(LogLevel::debug, "reopened but " + reason + "; still reopening");
+    }
     // Buffers the consumer still reads must not be unmapped under it.
     if (!mailbox_.wait_all_released(kHeldWarnAfter)) {
       log(LogLevel::warning, "waiting for the consumer to release " + std::to_string(mailbox_.held()) +
@@ -191,31 +204,33 @@ class ThreadedSource final : public FrameSource, FrameOwner {
     sequence_.reset();
   }
 
-  /// Reopens with backoff until it works (true) or the source is stopped (false).
+  void recovered() {
+    in_outage_ = false;
+    reopens_.fetch_add(1);
+    const std::int64_t down_ms = (monotonic_now_ns() - outage_start_ns_) / 1'000'000;
+    log(LogLevel::info, "recovered after " + std::to_string(attempts_) + " reopen attempt(s), " +
+                            std::to_string(down_ms) + " ms without frames");
+  }
+
+  /// Reopens with backoff until it opens (true) or the source is stopped (false).
   bool reopen() {
-    const std::int64_t lost_ns = monotonic_now_ns();
-    milliseconds backoff = options_.reopen.initial;
-    std::string last_logged;
-    for (int attempt = 1; !stop_.load(); ++attempt) {
-      if (!sleep_for(backoff)) return false;
+    while (!stop_.load()) {
+      if (!sleep_for(backoff_)) return false;
+      ++attempts_;
+      backoff_ = std::min(backoff_ * 2, options_.reopen.max);
       std::string error;
       const int r = device_->open(error);
       if (r == 0) {
-        const std::int64_t down_ms = (monotonic_now_ns() - lost_ns) / 1'000'000;
-        log(LogLevel::info, "reopened after " + std::to_string(attempt) + " attempt(s), " + std::to_string(down_ms) +
-                                " ms without frames");
-        reopens_.fetch_add(1);
         streaming_.store(true);
         return true;
       }
       if (error.empty()) error = errno_text(r);
-      if (error != last_logged) {  // once per distinct reason, not once per attempt
+      if (error != last_reopen_error_) {  // once per distinct reason, not once per attempt
         log(LogLevel::warning, "reopen failed (" + error + "); retrying every " +
                                    std::to_string(options_.reopen.max.count()) + " ms at most");
-        last_logged = error;
+        last_reopen_error_ = error;
         set_error(error);
       }
-      backoff = std::min(backoff * 2, options_.reopen.max);
     }
     return false;
   }
@@ -226,7 +241,13 @@ class ThreadedSource final : public FrameSource, FrameOwner {
   StreamInfo info_;
   int max_held_ = 1;
   HandoffMailbox mailbox_;
-  SequenceTracker sequence_;  // capture thread only
+  // Capture thread only.
+  SequenceTracker sequence_;
+  bool in_outage_ = false;
+  std::int64_t outage_start_ns_ = 0;
+  int attempts_ = 0;
+  milliseconds backoff_{0};
+  std::string last_reopen_error_;
 
   std::atomic<bool> stop_{false};
   std::atomic<bool> streaming_{false};

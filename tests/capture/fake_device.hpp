@@ -20,7 +20,8 @@ struct FakeScript {
   int width_px = 64, height_px = 48;
   std::chrono::microseconds interval{1000};  ///< between frames
   int lose_at = -1;          ///< dequeue of this frame number returns -ENODEV (once)
-  int stall_from = -1;       ///< from this frame number no frames until reopened
+  int stall_from = -1;       ///< from this frame number no frames until reopened ...
+  int stall_reopens = 1;     ///< ... this many times (a stall that outlives reopens)
   int failed_reopens = 0;    ///< open() fails this many times after a loss
   int end_after = -1;        ///< -EPIPE after this many frames
   int unrecoverable_after = -1;
@@ -103,7 +104,7 @@ class FakeDevice final : public Device {
       if (o) ++violations_;  // closed with a buffer still outside
     if (open_) ++closes_;
     open_ = false;
-    if (stalled_) stall_done_ = true;  // a reopen cures the stall
+    if (stalled_ && ++stalled_closes_ >= s_.stall_reopens) stall_done_ = true;  // enough reopens cure it
   }
 
   const StreamInfo& info() const noexcept override { return info_; }
@@ -133,7 +134,7 @@ class FakeDevice final : public Device {
   std::vector<bool> owned_;
   std::vector<std::uint8_t> buffers_;
   StreamInfo info_;
-  int produced_ = 0, violations_ = 0, opens_ = 0, closes_ = 0, failed_reopens_so_far_ = 0;
+  int produced_ = 0, violations_ = 0, opens_ = 0, closes_ = 0, failed_reopens_so_far_ = 0, stalled_closes_ = 0;
   bool open_ = false, lost_once_ = false, stalled_ = false, stall_done_ = false;
 };
 

@@ -171,7 +171,7 @@ TEST(ThreadedSource, DeviceLossIsReportedOnceLoggedOnceAndReopened) {
   EXPECT_EQ(source->last_error(), "fake0: no such device node");
   EXPECT_EQ(rec.count("lost (device gone"), 1);
   EXPECT_EQ(rec.count("reopen failed"), 1) << "three failures with one reason are one line";
-  EXPECT_EQ(rec.count("reopened after 4 attempt"), 1);
+  EXPECT_EQ(rec.count("recovered after 4 reopen attempt"), 1);
   EXPECT_EQ(fake->opens(), 5);  // first open, three failures, the reopen
   source.reset();
   EXPECT_EQ(fake->violations(), 0);
@@ -192,6 +192,31 @@ TEST(ThreadedSource, StallIsALoss) {
   }
   EXPECT_EQ(lost, 1);
   EXPECT_EQ(rec.count("stalled: no frame for"), 1);
+}
+
+TEST(ThreadedSource, AStallThatOutlivesReopensIsOneEvent) {
+  FakeScript script;
+  script.stall_from = 10;
+  script.stall_reopens = 4;  // reopened three times into the same stall, cured by the fourth
+  auto dev = std::make_unique<FakeDevice>(script);
+  FakeDevice* fake = dev.get();
+  LogRecorder rec;
+  auto source = make_threaded_source(std::move(dev), rec.logger(), fast_reopen(100ms));
+  Frame f;
+  int lost = 0, frames_after = 0;
+  while (frames_after < 5) {
+    const Status s = source->next(f, 3s);
+    ASSERT_NE(s, Status::failed);
+    if (s == Status::device_lost) ++lost;
+    if (s == Status::ok && lost > 0) ++frames_after;
+  }
+  f.release();
+  EXPECT_EQ(lost, 1);
+  EXPECT_EQ(fake->closes(), 4);
+  EXPECT_EQ(rec.count("lost (stalled"), 1);
+  EXPECT_EQ(rec.count("recovered after 4 reopen attempt"), 1);
+  EXPECT_EQ(source->stats().losses, 1u);
+  EXPECT_EQ(source->stats().reopens, 1u);
 }
 
 TEST(ThreadedSource, AHeldFrameDelaysTheCloseUntilReleased) {
