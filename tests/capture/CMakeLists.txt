@@ -14,3 +14,25 @@ endif()
 if(TARGET tvp::capture_libcamera)
   tvp_add_test(test_capture_libcamera SOURCES test_libcamera.cpp DEPS tvp::capture_libcamera)
 endif()
+
+# The V4L2 backend against the kernel's vivid driver, in a QEMU guest (label vm). Skips
+# (exit 77) with a message when the vivid-vm tool is absent or QEMU cannot run.
+# The tool lives next to the repository (../shared/tools/vivid-vm; one level further up for
+# a git worktree under wt/); TVP_VIVID_VM_DIR points elsewhere.
+set(TVP_VIVID_VM_DIR "" CACHE PATH "vivid-vm tool directory (default: ../shared/tools/vivid-vm beside the repository)")
+set(vivid_vm_dir "${TVP_VIVID_VM_DIR}")
+if(NOT vivid_vm_dir)
+  set(vivid_vm_dir "${PROJECT_SOURCE_DIR}/../shared/tools/vivid-vm")
+  if(NOT EXISTS "${vivid_vm_dir}" AND EXISTS "${PROJECT_SOURCE_DIR}/../../shared/tools/vivid-vm")
+    set(vivid_vm_dir "${PROJECT_SOURCE_DIR}/../../shared/tools/vivid-vm")
+  endif()
+endif()
+if(TARGET tvp::capture_v4l2)
+  add_executable(vivid_test vm/vivid_test.cpp)
+  target_link_libraries(vivid_test PRIVATE tvp::capture_v4l2)
+  tvp_target_warnings(vivid_test)
+  add_test(NAME capture.vivid_vm
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run-vm-test.sh $<TARGET_FILE:vivid_test>
+                   ${vivid_vm_dir} ${CMAKE_CURRENT_BINARY_DIR}/vivid-vm)
+  set_tests_properties(capture.vivid_vm PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()

@@ -65,8 +65,17 @@ TEST(V4l2Host, OfferSummaryListsReadableFormatsWithSizesAndRates) {
   grey.sizes.push_back(s);
   v4l2::FormatOffer mjpg;
   mjpg.fourcc = V4L2_PIX_FMT_MJPEG;
-  r.formats = {grey, mjpg};
-  EXPECT_EQ(v4l2::offer_summary(r), "GREY 640x480 @30/15; not readable by tvp: MJPG");
+  v4l2::FormatOffer yuyv = grey;
+  yuyv.fourcc = V4L2_PIX_FMT_YUYV;
+  yuyv.format = PixelFormat::yuyv;
+  v4l2::FormatOffer nv12 = grey;
+  nv12.fourcc = V4L2_PIX_FMT_NV12;
+  nv12.format = PixelFormat::nv12;
+  nv12.sizes[0].fps = {12.5};
+  r.formats = {grey, mjpg, yuyv, nv12};
+  // Same sizes and rates listed together; the highest rate at each size.
+  EXPECT_EQ(v4l2::offer_summary(r),
+            "GREY, YUYV 640x480 @30; NV12 640x480 @12.5; and 1 format(s) tvp does not read (MJPG)");
   EXPECT_EQ(v4l2::rates_at(r, V4L2_PIX_FMT_GREY, 640, 480), "@30, 15");
   EXPECT_EQ(v4l2::rates_at(r, V4L2_PIX_FMT_GREY, 1280, 720), "");
 }

@@ -117,6 +117,9 @@ struct StreamInfo {
   std::string description;  ///< driver and card name, camera model, or the video file
   PixelFormat format = PixelFormat::grey;
   std::string device_format;  ///< the device's own name for it (V4L2 fourcc "YUYV", libcamera "NV12")
+  /// Luma encoding and range as the device reports them ("ITU-R 601, limited range 16–235"):
+  /// the same scene gives different DN in full and limited range.
+  std::string colorimetry;
   int width_px = 0;
   int height_px = 0;
   double fps = 0.0;             ///< nominal rate the device reports; 0 = unknown

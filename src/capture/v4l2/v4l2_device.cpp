@@ -36,6 +36,22 @@ constexpr std::uint32_t kIntervalScale = 1000;
 
 std::string errno_text(int negative_errno) { return std::strerror(-negative_errno); }
 
+std::string colorimetry_text(std::uint32_t ycbcr_enc, std::uint32_t quantization) {
+  std::string enc;
+  switch (ycbcr_enc) {
+    case V4L2_YCBCR_ENC_601: enc = "ITU-R 601"; break;
+    case V4L2_YCBCR_ENC_709: enc = "Rec. 709"; break;
+    case V4L2_YCBCR_ENC_BT2020: enc = "BT.2020"; break;
+    case V4L2_YCBCR_ENC_DEFAULT: enc = "default encoding"; break;
+    default: enc = "encoding " + std::to_string(ycbcr_enc); break;
+  }
+  switch (quantization) {
+    case V4L2_QUANTIZATION_FULL_RANGE: return enc + ", full range 0–255";
+    case V4L2_QUANTIZATION_LIM_RANGE: return enc + ", limited range 16–235";
+    default: return enc + ", default range";
+  }
+}
+
 class Device final : public V4l2Device {
  public:
   Device(const CaptureParams& params, const Logger& log)
@@ -154,6 +170,7 @@ class Device final : public V4l2Device {
   std::int64_t exposure_us_ = 0;  // E of the timestamp model
   std::int64_t last_readback_ns_ = 0;
   bool logged_first_frame_ = false;
+  std::string stamp_text_;  // the timestamp model as last logged
   bool logged_short_buffer_ = false;
   std::atomic<std::uint64_t> errored_{0};
   StreamInfo info_;
@@ -201,7 +218,8 @@ int Device::open(std::string& error) {
   log(LogLevel::info, "opened " + who() + ": " + info_.device_format + " " + std::to_string(width_) + "x" +
                           std::to_string(height_) + " @" + detail::fps_text(info_.fps) + " Hz, stride " +
                           std::to_string(stride_) + ", " + std::to_string(maps_.size()) + " buffers, luma " +
-                          (layout_.planar ? "in place" : "extracted in one pass") + "; exposure " + exposure +
+                          (layout_.planar ? "in place" : "extracted in one pass") + " (" + info_.colorimetry +
+                          "); exposure " + exposure +
                           "; gain " + gain);
   return 0;
 }
@@ -276,6 +294,8 @@ int Device::configure_format(std::string& error) {
     return fail(error, -EINVAL, who() + ": driver reports a row pitch of " + std::to_string(stride_) +
                                     " bytes, less than " + std::to_string(min_stride_bytes(want, width_)));
   num_planes_ = mplane_ ? std::max<std::uint32_t>(1, f.fmt.pix_mp.num_planes) : 1;
+  info_.colorimetry = colorimetry_text(mplane_ ? f.fmt.pix_mp.ycbcr_enc : f.fmt.pix.ycbcr_enc,
+                                       mplane_ ? f.fmt.pix_mp.quantization : f.fmt.pix.quantization);
   luma_need_ = luma_bytes(want, width_, height_, stride_);
   info_.format = want;
   info_.device_format = fourcc_text(fourcc_);
@@ -521,7 +541,7 @@ int Device::dequeue(FrameData& frame, std::chrono::nanoseconds timeout) noexcept
       last_readback_ns_ = dequeue_ns;
     }
     const std::int64_t exposure_us = model_exposure_us(exposure_us_, params_.exposure_us);
-    if (!logged_first_frame_) {
+    if (!logged_first_frame_) {  // once per open, logged when it differs from the last open's
       logged_first_frame_ = true;
       std::string text = who() + ": timestamps " +
                          (event == StampEvent::dequeue ? "are not CLOCK_MONOTONIC; using the dequeue time"
@@ -529,7 +549,10 @@ int Device::dequeue(FrameData& frame, std::chrono::nanoseconds timeout) noexcept
                          "; t_ns = " + (event == StampEvent::start_of_exposure ? "stamp + " : "stamp − ") +
                          "(readout " + std::to_string(params_.readout_us) + " µs + exposure " +
                          (exposure_us > 0 ? std::to_string(exposure_us) + " µs" : std::string("unknown → 0")) + ")/2";
-      log(event == StampEvent::dequeue || exposure_us == 0 ? LogLevel::warning : LogLevel::info, text);
+      if (text != stamp_text_) {
+        log(event == StampEvent::dequeue || exposure_us == 0 ? LogLevel::warning : LogLevel::info, text);
+        stamp_text_ = std::move(text);
+      }
     }
     frame.t_ns = exposure_midpoint_ns(event, stamp_ns, exposure_us * 1000, std::int64_t{params_.readout_us} * 1000);
     frame.exposure_us = exposure_us;

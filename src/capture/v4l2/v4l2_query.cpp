@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <set>
 #include <system_error>
 
 #include <fcntl.h>
@@ -167,19 +166,18 @@ std::vector<ControlOffer> controls_of(int fd) {
   return out;
 }
 
+/// "1280x720 @12.5" with the highest rate; stepwise "16x16–1920x1080 step 2x2 @30".
 std::string size_text(const SizeOffer& s) {
   std::string t = std::to_string(s.max_width_px) + "x" + std::to_string(s.max_height_px);
   if (!s.discrete())
     t = std::to_string(s.min_width_px) + "x" + std::to_string(s.min_height_px) + "–" + t + " step " +
         std::to_string(s.step_width_px) + "x" + std::to_string(s.step_height_px);
-  if (!s.fps.empty()) {
-    t += " @";
-    std::string rates;
-    for (double fps : s.fps) capture::detail::append_item(rates, "/", detail::fps_text(fps));
-    t += rates;
-  }
+  if (!s.fps.empty()) t += " @" + detail::fps_text(s.fps.front());
   return t;
 }
+
+/// Unreadable formats named in full up to this many, else counted.
+constexpr std::size_t kOthersNamed = 6;
 
 }  // namespace
 
@@ -297,19 +295,35 @@ std::vector<std::string> stable_links(const std::string& node) {
 }
 
 std::string offer_summary(const NodeReport& r) {
-  std::string readable, others;
-  std::set<std::string> seen;
+  // Formats with the same sizes and rates are listed together (drivers often offer every
+  // format at every size): "GREY, NV12: 640x480 @30, 1280x720 @12.5; YUYV: …".
+  std::vector<std::pair<std::string, std::string>> groups;  // sizes → fourccs
+  std::vector<std::string> others;
   for (const auto& f : r.formats) {
+    const std::string name = fourcc_text(f.fourcc);
     if (!f.format) {
-      if (seen.insert(fourcc_text(f.fourcc)).second) capture::detail::append_item(others, ", ", fourcc_text(f.fourcc));
+      if (std::find(others.begin(), others.end(), name) == others.end()) others.push_back(name);
       continue;
     }
-    capture::detail::append_item(readable, "; ", fourcc_text(f.fourcc));
-    for (std::size_t i = 0; i < f.sizes.size(); ++i) readable += (i ? ", " : " ") + size_text(f.sizes[i]);
+    std::string sizes;
+    for (const auto& sz : f.sizes) capture::detail::append_item(sizes, ", ", size_text(sz));
+    auto g = std::find_if(groups.begin(), groups.end(), [&](const auto& x) { return x.first == sizes; });
+    if (g == groups.end()) {
+      groups.emplace_back(sizes, name);
+    } else {
+      capture::detail::append_item(g->second, ", ", name);
+    }
   }
-  if (readable.empty()) readable = "no format tvp reads (GREY, NV12, NV16, YU12, YUYV, UYVY)";
-  if (!others.empty()) readable += "; not readable by tvp: " + others;
-  return readable;
+  std::string text;
+  for (const auto& [sizes, names] : groups) capture::detail::append_item(text, "; ", names + " " + sizes);
+  if (text.empty()) text = "no format tvp reads (GREY, NV12, NV16, YU12, YUYV, UYVY)";
+  if (!others.empty()) {
+    std::string list;
+    for (std::size_t i = 0; i < others.size() && i < kOthersNamed; ++i) capture::detail::append_item(list, ", ", others[i]);
+    if (others.size() > kOthersNamed) list += ", …";
+    text += "; and " + std::to_string(others.size()) + " format(s) tvp does not read (" + list + ")";
+  }
+  return text;
 }
 
 std::string rates_at(const NodeReport& r, std::uint32_t fourcc, int width_px, int height_px) {
