@@ -213,11 +213,13 @@ class Section {
 };
 
 const std::vector<std::string> kSections = {"camera",    "mount",  "target",    "survey",      "detector",
-                                            "telemetry", "height", "smoothing", "uncertainty", "outputs"};
+                                            "telemetry", "height", "smoothing", "uncertainty", "outputs",
+                                            "capture"};
 /// Every section a `--set` may name, nested ones included.
 const std::vector<std::string> kSetSections = {"camera",    "mount",       "target",  "survey",
                                                "detector",  "telemetry",   "height",  "smoothing",
-                                               "uncertainty", "outputs", "outputs.nmea", "outputs.mavlink"};
+                                               "uncertainty", "outputs", "outputs.nmea", "outputs.mavlink",
+                                               "capture"};
 
 void read_camera(const Context& ctx, const toml::table& root, CameraConfig& c) {
   Section s(ctx, &root, "camera");
@@ -477,6 +479,50 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   s.finish();
 }
 
+/// [capture] (tvp/capture/params.hpp). Self-contained: the keys, then the size against
+/// [camera], then CaptureParams' own consistency check, each error naming its key.
+void read_capture(const Context& ctx, const toml::table& root, const geometry::Intrinsics& camera,
+                  capture::CaptureParams& c) {
+  namespace cap = tvp::capture;
+  Section s(ctx, &root, "capture");
+  c.source = *cap::source_kind_from_string(
+      s.string("source", std::string(cap::to_string(c.source)), {"v4l2", "libcamera", "file"}));
+  c.device = s.string("device", c.device);
+  c.pixel_format = *cap::pixel_format_from_string(s.string(
+      "pixel_format", std::string(cap::to_string(c.pixel_format)), {"auto", "grey", "nv12", "nv16", "yuv420", "yuyv", "uyvy"}));
+  // 0 (the default) = [camera]'s size.
+  c.width_px = s.integer("width_px", 0, 0, 100000);
+  c.height_px = s.integer("height_px", 0, 0, 100000);
+  c.fps = s.number("fps", c.fps, between(0.0, 1000.0));
+  constexpr int kMaxExposureUs = 10'000'000;  // 10 s: beyond any video exposure
+  c.exposure_us = s.integer("exposure_us", c.exposure_us, 0, kMaxExposureUs);
+  c.max_exposure_us = s.integer("max_exposure_us", c.max_exposure_us, 0, kMaxExposureUs);
+  c.gain = s.number("gain", c.gain, at_least(0.0));
+  c.buffers = s.integer("buffers", c.buffers, cap::kMinBuffers, cap::kMaxBuffers);
+  c.stall_timeout_ms = s.integer("stall_timeout_ms", c.stall_timeout_ms, 1, 600'000);
+  c.readout_us = s.integer("readout_us", c.readout_us, 0, 1'000'000);
+  c.file_pace = *cap::file_pace_from_string(s.string("file_pace", std::string(cap::to_string(c.file_pace)),
+                                                     {"realtime", "fast"}));
+  s.finish();
+
+  // The pipeline's camera model is for one image size: the frames must have it.
+  if (c.width_px == 0 && c.height_px == 0) {
+    c.width_px = camera.width_px;
+    c.height_px = camera.height_px;
+  } else if (c.width_px != camera.width_px || c.height_px != camera.height_px) {
+    const char* key = c.width_px != camera.width_px ? "width_px" : "height_px";
+    s.fail(key, s.node(key),
+           std::to_string(c.width_px) + "x" + std::to_string(c.height_px) + " disagrees with [camera] " +
+               std::to_string(camera.width_px) + "x" + std::to_string(camera.height_px) +
+               " (set both, or leave [capture] width_px/height_px at 0)");
+  }
+  if (c.source == cap::SourceKind::file && !c.device.empty()) {
+    std::filesystem::path p(c.device);
+    if (p.is_relative() && !ctx.base_dir.empty()) c.device = (std::filesystem::path(ctx.base_dir) / p).string();
+  }
+  if (const auto e = cap::validate(c)) s.fail(e->key, s.node(e->key.c_str()), e->message);
+}
+
 void apply_overrides(Context& ctx, toml::table& root, const std::vector<Override>& overrides) {
   for (const Override& o : overrides) {
     const std::string text = o.section + "." + o.key + "=" + o.value;
@@ -537,6 +583,7 @@ Config from_table(Context& ctx, toml::table& root, const std::vector<Override>& 
   read_smoothing(ctx, root, cfg.smoothing);
   read_uncertainty(ctx, root, cfg.uncertainty);
   read_outputs(ctx, root, cfg.outputs);
+  read_capture(ctx, root, cfg.camera.intrinsics, cfg.capture);
   return cfg;
 }
 
@@ -583,6 +630,8 @@ Config defaults() {
                                                           cfg.camera.fov_y_deg * kDegToRad)
                               .intrinsics();
   cfg.detector.fx_px = cfg.camera.intrinsics.fx_px;
+  cfg.capture.width_px = cfg.camera.width_px;
+  cfg.capture.height_px = cfg.camera.height_px;
   return cfg;
 }
 

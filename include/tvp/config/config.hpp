@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "tvp/capture/params.hpp"
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/attitude.hpp"
 #include "tvp/geometry/camera.hpp"
@@ -128,6 +129,10 @@ struct Config {
   UncertaintyConfig uncertainty;
   /// [outputs], [outputs.nmea], [outputs.mavlink]: what the flight controller is sent.
   output::OutputsConfig outputs;
+  /// [capture]: the frame source. width_px/height_px are always filled in (from [camera]
+  /// when the section leaves them 0) and agree with [camera]; a relative file-source
+  /// device is resolved against the config file's folder.
+  capture::CaptureParams capture;
 };
 
 /// One `--set section.key=value` override; value is parsed as a TOML value
