@@ -130,7 +130,9 @@ class FileDevice final : public Device {
     frame.exposure_us = 0;
     frame.sequence = static_cast<std::uint32_t>(current_.index);
     frame.slot = static_cast<std::uint32_t>(slot);
-    frame.dequeue_ns = decoded_ns_;
+    // Handed over now (after decoding and pacing): dequeue → view is the hand-over alone;
+    // decoding is the file's own cost (src/capture/README.md, "Measured").
+    frame.dequeue_ns = monotonic_now_ns();
     return 0;
   }
 
@@ -158,7 +160,6 @@ class FileDevice final : public Device {
       row.index = next_index_;
       row.t_ns = std::llround(static_cast<double>(next_index_) * kNsPerS / params_.fps);
     }
-    decoded_ns_ = monotonic_now_ns();
     if (next_index_ == 0) first_t_ns_ = row.t_ns;
     ++next_index_;
     current_ = row;
@@ -178,7 +179,6 @@ class FileDevice final : public Device {
   std::int64_t next_index_ = 0;
   std::int64_t first_t_ns_ = 0;
   std::int64_t start_ns_ = 0;
-  std::int64_t decoded_ns_ = 0;
   bool open_ = false;
   std::string error_;
 };

@@ -62,13 +62,12 @@ class LogBuf final : public std::streambuf {
  private:
   void flush_line() {
     // libcamera writes "[time] [pid] LEVEL Category file:line message".
-    LogLevel level = LogLevel::info;
+    // libcamera's INFO lines (its version, pipeline matching) are debug detail for tvp.
+    LogLevel level = LogLevel::debug;
     if (line_.find(" ERROR ") != std::string::npos || line_.find(" FATAL ") != std::string::npos) {
       level = LogLevel::error;
     } else if (line_.find(" WARN ") != std::string::npos) {
       level = LogLevel::warning;
-    } else if (line_.find(" DEBUG ") != std::string::npos) {
-      level = LogLevel::debug;
     }
     log_.log(level, log_category::libcamera, line_);
     line_.clear();
