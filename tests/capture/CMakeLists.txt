@@ -9,6 +9,23 @@ tvp_add_test(test_capture_luma SOURCES test_luma.cpp DEPS tvp::capture opencv_co
 
 if(TARGET tvp::capture_file)
   tvp_add_test(test_capture_file SOURCES test_file_source.cpp DEPS tvp::capture_file tvp::recording opencv_core)
+  # Instruction count per frame of the file backend (valgrind's header; not a test).
+  find_path(TVP_CALLGRIND_INCLUDE valgrind/callgrind.h)
+  if(TVP_CALLGRIND_INCLUDE)
+    add_executable(callgrind_file_source callgrind_file_source.cpp)
+    target_include_directories(callgrind_file_source SYSTEM PRIVATE ${TVP_CALLGRIND_INCLUDE})
+    target_link_libraries(callgrind_file_source PRIVATE tvp::capture_file)
+    tvp_target_warnings(callgrind_file_source)
+  endif()
+endif()
+
+if(TVP_BUILD_BENCHMARKS)
+  add_executable(bench_capture bench_capture.cpp)
+  target_include_directories(bench_capture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(bench_capture PRIVATE tvp::capture benchmark::benchmark)
+  tvp_target_warnings(bench_capture)
+  add_test(NAME bench_capture_smoke COMMAND bench_capture --benchmark_min_time=0.01)
+  set_tests_properties(bench_capture_smoke PROPERTIES LABELS "bench")
 endif()
 
 if(TARGET tvp::capture_libcamera)
@@ -35,6 +52,10 @@ if(TARGET tvp::capture_v4l2)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run-vm-test.sh $<TARGET_FILE:vivid_test>
                    ${vivid_vm_dir} ${CMAKE_CURRENT_BINARY_DIR}/vivid-vm)
   set_tests_properties(capture.vivid_vm PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 600)
+  # Per-frame cost in the guest under callgrind (vm/callgrind-in-vm.sh; a measurement).
+  add_executable(vivid_bench vm/vivid_bench.cpp)
+  target_link_libraries(vivid_bench PRIVATE tvp::capture_v4l2)
+  tvp_target_warnings(vivid_bench)
 endif()
 
 if(TARGET tvp-capture)

@@ -368,6 +368,7 @@ int capture(const Args& a, const cap::Logger& log) {
   handoff_ns.reserve(static_cast<std::size_t>(a.seconds * 1000));
   std::int64_t first_t = 0, last_t = 0, start_ns = cap::monotonic_now_ns();
   std::uint64_t frames = 0, skipped_encoder = 0, not_increasing = 0, losses = 0;
+  std::int64_t exposure_min_us = 0, exposure_max_us = 0;  // E of the timestamp model
   std::uint32_t dropped = 0;
   cap::Status final_status = cap::Status::ok;
   cap::Frame f;
@@ -390,7 +391,12 @@ int capture(const Args& a, const cap::Logger& log) {
     }
     // Intervals between consecutive frames only; across a drop they span several frames.
     if (frames > 0 && f.dropped_before() == 0) intervals_ns.push_back(static_cast<double>(f.t_ns() - last_t));
-    if (frames == 0) first_t = f.t_ns();
+    if (frames == 0) {
+      first_t = f.t_ns();
+      exposure_min_us = exposure_max_us = f.exposure_us();
+    }
+    exposure_min_us = std::min(exposure_min_us, f.exposure_us());
+    exposure_max_us = std::max(exposure_max_us, f.exposure_us());
     if (frames > 0) dropped += f.dropped_before();
     last_t = f.t_ns();
     ++frames;
@@ -431,6 +437,12 @@ int capture(const Args& a, const cap::Logger& log) {
               static_cast<unsigned long long>(st.dropped_driver), static_cast<unsigned long long>(st.dropped_handoff),
               static_cast<unsigned long long>(st.frames_errored), static_cast<unsigned long long>(losses),
               static_cast<unsigned long long>(not_increasing));
+  if (exposure_max_us > 0)
+    std::printf("exposure in the timestamp model: %lld–%lld µs\n", static_cast<long long>(exposure_min_us),
+                static_cast<long long>(exposure_max_us));
+  else
+    std::printf("exposure in the timestamp model: unknown (automatic, not reported by the device): frame times are "
+                "the device's stamps ± half an exposure\n");
   std::printf("capture thread, dequeue → luma view: %s per frame (mean of %llu); hand-off to this program: median %s, "
               "p99 %s\n",
               ms(static_cast<double>(st.capture_work_ns) / std::max<double>(1, static_cast<double>(st.frames_captured)))
