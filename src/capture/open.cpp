@@ -32,7 +32,7 @@ bool backend_available(SourceKind kind) noexcept {
 }
 
 std::unique_ptr<FrameSource> open_source(const CaptureParams& params, const Logger& log) {
-  if (auto e = validate(params)) throw CaptureError("capture: " + e->key + ": " + e->message);
+  require_valid(params);
   switch (params.source) {
 #if TVP_CAPTURE_HAVE_V4L2
     case SourceKind::v4l2: return v4l2::open(params, log);

@@ -355,6 +355,10 @@ std::unique_ptr<FrameSource> make_direct_source(std::unique_ptr<Device> device, 
   return std::make_unique<DirectSource>(std::move(device), log);
 }
 
+void require_valid(const CaptureParams& params) {
+  if (const auto e = validate(params)) throw CaptureError("capture: " + e->key + ": " + e->message);
+}
+
 SourceOptions source_options(const CaptureParams& params) {
   SourceOptions o;
   o.stall_timeout = milliseconds(params.stall_timeout_ms);

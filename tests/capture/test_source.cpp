@@ -39,6 +39,20 @@ struct LogRecorder {
   }
 };
 
+/// Consumes until n frames arrived after a loss; counts the device_lost statuses.
+int losses_until_frames_after(FrameSource& source, int n) {
+  Frame f;
+  int lost = 0, after = 0;
+  while (after < n) {
+    const Status s = source.next(f, std::chrono::seconds(3));
+    EXPECT_TRUE(s == Status::ok || s == Status::device_lost || s == Status::timeout) << to_string(s);
+    if (s != Status::ok && s != Status::device_lost && s != Status::timeout) break;
+    if (s == Status::device_lost) ++lost;
+    if (s == Status::ok && lost > 0) ++after;
+  }
+  return lost;
+}
+
 SourceOptions fast_reopen(std::chrono::milliseconds stall = 1000ms) {
   SourceOptions o;
   o.stall_timeout = stall;
@@ -153,16 +167,7 @@ TEST(ThreadedSource, DeviceLossIsReportedOnceLoggedOnceAndReopened) {
   FakeDevice* fake = dev.get();
   LogRecorder rec;
   auto source = make_threaded_source(std::move(dev), rec.logger(), fast_reopen());
-  Frame f;
-  int lost = 0, frames_after = 0;
-  while (frames_after < 10) {
-    const Status s = source->next(f, 2s);
-    ASSERT_TRUE(s == Status::ok || s == Status::device_lost || s == Status::timeout) << to_string(s);
-    if (s == Status::device_lost) ++lost;
-    if (s == Status::ok && lost > 0) ++frames_after;
-  }
-  f.release();
-  EXPECT_EQ(lost, 1);
+  EXPECT_EQ(losses_until_frames_after(*source, 10), 1);
   const SourceStats st = source->stats();
   EXPECT_EQ(st.losses, 1u);
   EXPECT_EQ(st.reopens, 1u);
@@ -182,15 +187,7 @@ TEST(ThreadedSource, StallIsALoss) {
   script.stall_from = 10;
   LogRecorder rec;
   auto source = make_threaded_source(std::make_unique<FakeDevice>(script), rec.logger(), fast_reopen(100ms));
-  Frame f;
-  int lost = 0, frames_after = 0;
-  while (frames_after < 5) {
-    const Status s = source->next(f, 2s);
-    ASSERT_NE(s, Status::failed);
-    if (s == Status::device_lost) ++lost;
-    if (s == Status::ok && lost > 0) ++frames_after;
-  }
-  EXPECT_EQ(lost, 1);
+  EXPECT_EQ(losses_until_frames_after(*source, 5), 1);
   EXPECT_EQ(rec.count("stalled: no frame for"), 1);
 }
 
@@ -202,16 +199,7 @@ TEST(ThreadedSource, AStallThatOutlivesReopensIsOneEvent) {
   FakeDevice* fake = dev.get();
   LogRecorder rec;
   auto source = make_threaded_source(std::move(dev), rec.logger(), fast_reopen(100ms));
-  Frame f;
-  int lost = 0, frames_after = 0;
-  while (frames_after < 5) {
-    const Status s = source->next(f, 3s);
-    ASSERT_NE(s, Status::failed);
-    if (s == Status::device_lost) ++lost;
-    if (s == Status::ok && lost > 0) ++frames_after;
-  }
-  f.release();
-  EXPECT_EQ(lost, 1);
+  EXPECT_EQ(losses_until_frames_after(*source, 5), 1);
   EXPECT_EQ(fake->closes(), 4);
   EXPECT_EQ(rec.count("lost (stalled"), 1);
   EXPECT_EQ(rec.count("recovered after 4 reopen attempt"), 1);

@@ -83,4 +83,7 @@ std::unique_ptr<FrameSource> make_direct_source(std::unique_ptr<Device> device, 
 /// SourceOptions from the parameters.
 SourceOptions source_options(const CaptureParams& params);
 
+/// Throws CaptureError "capture: <key>: <problem>" when validate(params) finds one.
+void require_valid(const CaptureParams& params);
+
 }  // namespace tvp::capture

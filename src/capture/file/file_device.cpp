@@ -190,7 +190,7 @@ std::unique_ptr<Device> make_device(const CaptureParams& params, const Logger& l
 }
 
 std::unique_ptr<FrameSource> open(const CaptureParams& params, const Logger& log) {
-  if (auto e = validate(params)) throw CaptureError("capture: " + e->key + ": " + e->message);
+  require_valid(params);
   if (params.file_pace == FilePace::fast) return make_direct_source(make_device(params, log), log);
   SourceOptions options = source_options(params);
   // A recording may have gaps longer than the stall timeout (frames the camera dropped);

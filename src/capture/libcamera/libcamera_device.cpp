@@ -441,7 +441,7 @@ std::unique_ptr<Device> make_device(const CaptureParams& params, const Logger& l
 }
 
 std::unique_ptr<FrameSource> open(const CaptureParams& params, const Logger& log) {
-  if (auto e = validate(params)) throw CaptureError("capture: " + e->key + ": " + e->message);
+  require_valid(params);
   return make_threaded_source(make_device(params, log), log, source_options(params));
 }
 

@@ -36,6 +36,24 @@ constexpr std::uint32_t kIntervalScale = 1000;
 
 std::string errno_text(int negative_errno) { return std::strerror(-negative_errno); }
 
+/// A v4l2_buffer of an mmap queue with its plane array (multi-planar API). Not copyable:
+/// the buffer points into its own plane array.
+struct BufferDesc {
+  v4l2_buffer b{};
+  v4l2_plane planes[VIDEO_MAX_PLANES]{};
+  BufferDesc(std::uint32_t type, bool mplane, std::uint32_t plane_count, std::uint32_t index = 0) noexcept {
+    b.index = index;
+    b.type = type;
+    b.memory = V4L2_MEMORY_MMAP;
+    if (mplane) {
+      b.m.planes = planes;
+      b.length = plane_count;
+    }
+  }
+  BufferDesc(const BufferDesc&) = delete;
+  BufferDesc& operator=(const BufferDesc&) = delete;
+};
+
 std::string colorimetry_text(std::uint32_t ycbcr_enc, std::uint32_t quantization) {
   std::string enc;
   switch (ycbcr_enc) {
@@ -441,15 +459,9 @@ int Device::setup_buffers(std::string& error) {
                                " buffers");
   maps_.assign(rb.count, Mapping{});
   for (std::uint32_t i = 0; i < rb.count; ++i) {
-    v4l2_buffer b{};
-    v4l2_plane planes[VIDEO_MAX_PLANES]{};
-    b.index = i;
-    b.type = type_;
-    b.memory = V4L2_MEMORY_MMAP;
-    if (mplane_) {
-      b.m.planes = planes;
-      b.length = VIDEO_MAX_PLANES;
-    }
+    BufferDesc d(type_, mplane_, VIDEO_MAX_PLANES, i);
+    v4l2_buffer& b = d.b;
+    const v4l2_plane* planes = d.planes;
     if (const int r = xioctl(fd_, VIDIOC_QUERYBUF, &b); r != 0)
       return fail(error, r, who() + ": VIDIOC_QUERYBUF failed: " + errno_text(r));
     // Only plane 0 is mapped: luma is all tvp reads.
@@ -480,16 +492,8 @@ int Device::setup_buffers(std::string& error) {
 }
 
 int Device::queue(std::uint32_t index) noexcept {
-  v4l2_buffer b{};
-  v4l2_plane planes[VIDEO_MAX_PLANES]{};
-  b.index = index;
-  b.type = type_;
-  b.memory = V4L2_MEMORY_MMAP;
-  if (mplane_) {
-    b.m.planes = planes;
-    b.length = num_planes_;
-  }
-  return xioctl(fd_, VIDIOC_QBUF, &b);
+  BufferDesc d(type_, mplane_, num_planes_, index);
+  return xioctl(fd_, VIDIOC_QBUF, &d.b);
 }
 
 int Device::dequeue(FrameData& frame, std::chrono::nanoseconds timeout) noexcept {
@@ -505,14 +509,9 @@ int Device::dequeue(FrameData& frame, std::chrono::nanoseconds timeout) noexcept
       return -errno;
     }
     if (n == 0) return -ETIMEDOUT;
-    v4l2_buffer b{};
-    v4l2_plane planes[VIDEO_MAX_PLANES]{};
-    b.type = type_;
-    b.memory = V4L2_MEMORY_MMAP;
-    if (mplane_) {
-      b.m.planes = planes;
-      b.length = num_planes_;
-    }
+    BufferDesc d(type_, mplane_, num_planes_);
+    v4l2_buffer& b = d.b;
+    const v4l2_plane* planes = d.planes;
     if (const int r = xioctl(fd_, VIDIOC_DQBUF, &b); r != 0) {
       if (r == -EAGAIN && (p.revents & (POLLERR | POLLHUP)) == 0) continue;  // spurious wake-up
       // POLLERR with nothing to dequeue: the queue is in error or the node unregistered.
@@ -639,7 +638,7 @@ std::unique_ptr<V4l2Device> make_device(const CaptureParams& params, const Logge
 }
 
 std::unique_ptr<FrameSource> open(const CaptureParams& params, const Logger& log) {
-  if (auto e = validate(params)) throw CaptureError("capture: " + e->key + ": " + e->message);
+  require_valid(params);
   return make_threaded_source(make_device(params, log), log, source_options(params));
 }
 

@@ -190,6 +190,39 @@ std::string open_error(const CaptureParams& p) {
   return "(opened)";
 }
 
+/// Three frames from a freshly opened source: it streams.
+bool warm_up(FrameSource& source) {
+  Frame f;
+  int n = 0;
+  while (n < 3 && source.next(f, 3s) == Status::ok) ++n;
+  return n == 3;
+}
+
+struct Outage {
+  int lost = 0;   // device_lost statuses seen
+  int after = 0;  // frames after the loss (3 = recovered)
+  SourceStats stats;
+};
+/// Consumes the source through a fault: cure() is called once, cure_after the start, and
+/// the loop ends at the third frame after the loss (or after 20 s more).
+template <typename Cure>
+Outage ride_out(FrameSource& source, std::chrono::seconds cure_after, Cure cure) {
+  Outage o;
+  Frame f;
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + cure_after + 20s;
+  bool cured = cure_after.count() == 0;
+  while (o.after < 3 && std::chrono::steady_clock::now() < deadline) {
+    if (!cured && std::chrono::steady_clock::now() >= start + cure_after) cured = cure();
+    const Status s = source.next(f, 500ms);
+    if (s == Status::device_lost) ++o.lost;
+    if (s == Status::ok && o.lost > 0 && cured) ++o.after;
+  }
+  f.release();
+  o.stats = source.stats();
+  return o;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -355,56 +388,24 @@ int main(int argc, char** argv) {
                 static_cast<unsigned long long>(st.frames_captured));
   }
 
-  // ------------------------------------------------ vivid "Disconnect": unplugged camera
+  // ---------------------- vivid "Disconnect" (an unplugged camera) and a 4-s total stall
   {
     rec.clear();
-    CaptureParams p = params_for(path, PixelFormat::grey, 1280, 720);
-    auto source = v4l2::open(p, rec.logger());
-    Frame f;
-    int before = 0;
-    while (before < 3 && source->next(f, 3s) == Status::ok) ++before;
-    f.release();
-    check(set_vivid_control(path, "Disconnect", 0), "vivid Disconnect pressed");
-    int lost = 0, after = 0;
-    const auto deadline = std::chrono::steady_clock::now() + 20s;
-    while (after < 3 && std::chrono::steady_clock::now() < deadline) {
-      const Status s = source->next(f, 1s);
-      if (s == Status::device_lost) ++lost;
-      if (s == Status::ok && lost > 0) ++after;
-    }
-    f.release();
-    const SourceStats st = source->stats();
-    check(lost == 1, "disconnect reported once as device_lost (" + std::to_string(lost) + ")");
-    check(after == 3, "frames again after the node came back");
-    check(st.losses == 1 && st.reopens == 1, "one loss, one reopen");
+    auto source = v4l2::open(params_for(path, PixelFormat::grey, 1280, 720), rec.logger());
+    check(warm_up(*source) && set_vivid_control(path, "Disconnect", 0), "vivid Disconnect pressed");
+    const Outage o = ride_out(*source, 0s, [] { return true; });
+    check(o.lost == 1, "disconnect reported once as device_lost (" + std::to_string(o.lost) + ")");
+    check(o.after == 3, "frames again after the node came back");
+    check(o.stats.losses == 1 && o.stats.reopens == 1, "one loss, one reopen");
     check(rec.count("lost (") == 1 && rec.count("recovered after") == 1, "loss and recovery logged once each");
   }
-
-  // -------------------------------------------- a stall: vivid drops every buffer for 4 s
   {
     rec.clear();
-    CaptureParams p = params_for(path, PixelFormat::nv12, 1280, 720);
-    auto source = v4l2::open(p, rec.logger());
-    Frame f;
-    int before = 0;
-    while (before < 3 && source->next(f, 3s) == Status::ok) ++before;
-    f.release();
-    check(set_vivid_control(path, "Percentage of Dropped Buffers", 100), "vivid drops every buffer");
-    int lost = 0;
-    const auto cure_at = std::chrono::steady_clock::now() + 4s;
-    bool cured = false;
-    int after = 0;
-    const auto deadline = cure_at + 20s;
-    while (after < 3 && std::chrono::steady_clock::now() < deadline) {
-      if (!cured && std::chrono::steady_clock::now() >= cure_at)
-        cured = set_vivid_control(path, "Percentage of Dropped Buffers", 0);
-      const Status s = source->next(f, 500ms);
-      if (s == Status::device_lost) ++lost;
-      if (s == Status::ok && lost > 0 && cured) ++after;
-    }
-    f.release();
-    check(lost == 1, "a 4 s stall (1 s timeout, several reopens) is one device_lost (" + std::to_string(lost) + ")");
-    check(after == 3, "frames again once vivid delivers");
+    auto source = v4l2::open(params_for(path, PixelFormat::nv12, 1280, 720), rec.logger());
+    check(warm_up(*source) && set_vivid_control(path, "Percentage of Dropped Buffers", 100), "vivid drops every buffer");
+    const Outage o = ride_out(*source, 4s, [&] { return set_vivid_control(path, "Percentage of Dropped Buffers", 0); });
+    check(o.lost == 1, "a 4 s stall (1 s timeout, several reopens) is one device_lost (" + std::to_string(o.lost) + ")");
+    check(o.after == 3, "frames again once vivid delivers");
     check(rec.count("lost (stalled") == 1 && rec.count("recovered after") == 1, "stall and recovery logged once each");
   }
 
