@@ -9,6 +9,7 @@ tvp_add_test(test_capture_luma SOURCES test_luma.cpp DEPS tvp::capture opencv_co
 
 if(TARGET tvp::capture_file)
   tvp_add_test(test_capture_file SOURCES test_file_source.cpp DEPS tvp::capture_file tvp::recording opencv_core)
+  target_include_directories(test_capture_file PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # Instruction count per frame of the file backend (valgrind's header; not a test).
   find_path(TVP_CALLGRIND_INCLUDE valgrind/callgrind.h)
   if(TVP_CALLGRIND_INCLUDE)
@@ -30,6 +31,7 @@ endif()
 
 if(TARGET tvp::capture_libcamera)
   tvp_add_test(test_capture_libcamera SOURCES test_libcamera.cpp DEPS tvp::capture_libcamera)
+  target_include_directories(test_capture_libcamera PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
 # The V4L2 backend against the kernel's vivid driver, in a QEMU guest (label vm). Skips

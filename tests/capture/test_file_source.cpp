@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "capture_error.hpp"
 #include "tvp/recording/recording.hpp"
 
 namespace tvp::capture {
@@ -53,12 +54,7 @@ class FileSource : public ::testing::Test {
     return p;
   }
   static std::string error_of(const CaptureParams& p) {
-    try {
-      file::open(p, Logger([](auto, auto, auto) {}));
-    } catch (const CaptureError& e) {
-      return e.what();
-    }
-    return "(opened)";
+    return testing::capture_error_of([&] { file::open(p, Logger([](auto, auto, auto) {})); });
   }
 
   fs::path dir_;

@@ -6,16 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include "capture_error.hpp"
+
 namespace tvp::capture {
 namespace {
 
 std::string open_error(const CaptureParams& p) {
-  try {
-    libcamera::open(p, Logger([](auto, auto, auto) {}));
-  } catch (const CaptureError& e) {
-    return e.what();
-  }
-  return "(opened)";
+  return testing::capture_error_of([&] { libcamera::open(p, Logger([](auto, auto, auto) {})); });
 }
 
 TEST(Libcamera, CameraManagerStartsAndListsCameras) {

@@ -6,16 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include "capture_error.hpp"
+
 namespace tvp::capture {
 namespace {
 
 std::string open_error(const CaptureParams& p) {
-  try {
-    v4l2::open(p, Logger([](auto, auto, auto) {}));
-  } catch (const CaptureError& e) {
-    return e.what();
-  }
-  return "(opened)";
+  return testing::capture_error_of([&] { v4l2::open(p, Logger([](auto, auto, auto) {})); });
 }
 
 TEST(V4l2Host, MissingNodeSaysSo) {

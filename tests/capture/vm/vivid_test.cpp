@@ -29,6 +29,7 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include "../capture_error.hpp"
 #include "tvp/capture/v4l2.hpp"
 
 using namespace tvp::capture;
@@ -182,12 +183,7 @@ std::string median_max(std::vector<std::int64_t> v) {
 }
 
 std::string open_error(const CaptureParams& p) {
-  try {
-    v4l2::open(p, Logger([](auto, auto, auto) {}));
-  } catch (const CaptureError& e) {
-    return e.what();
-  }
-  return "(opened)";
+  return testing::capture_error_of([&] { v4l2::open(p, Logger([](auto, auto, auto) {})); });
 }
 
 /// Three frames from a freshly opened source: it streams.
