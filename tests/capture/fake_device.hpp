@@ -5,7 +5,9 @@
 
 #include <cerrno>
 #include <chrono>
+#include <atomic>
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -59,7 +61,7 @@ class FakeDevice final : public Device {
     std::this_thread::sleep_for(std::min<std::chrono::nanoseconds>(s_.interval, timeout));
     const std::lock_guard lock(m_);
     if (!open_) {
-      ++violations_;
+      ++*violations_;
       return -ENODEV;
     }
     if (s_.end_after >= 0 && produced_ >= s_.end_after) return -EPIPE;
@@ -94,14 +96,14 @@ class FakeDevice final : public Device {
 
   void release(std::uint32_t slot) noexcept override {
     const std::lock_guard lock(m_);
-    if (slot >= owned_.size() || !owned_[slot]) ++violations_;
+    if (slot >= owned_.size() || !owned_[slot]) ++*violations_;
     else owned_[slot] = false;
   }
 
   void close() noexcept override {
     const std::lock_guard lock(m_);
     for (bool o : owned_)
-      if (o) ++violations_;  // closed with a buffer still outside
+      if (o) ++*violations_;  // closed with a buffer still outside
     if (open_) ++closes_;
     open_ = false;
     if (stalled_ && ++stalled_closes_ >= s_.stall_reopens) stall_done_ = true;  // enough reopens cure it
@@ -115,10 +117,9 @@ class FakeDevice final : public Device {
     const std::lock_guard lock(m_);
     return produced_;
   }
-  int violations() const {
-    const std::lock_guard lock(m_);
-    return violations_;
-  }
+  /// Contract violations so far; the counter outlives the device (it is destroyed, and
+  /// closed, with its source).
+  std::shared_ptr<const std::atomic<int>> violations() const { return violations_; }
   int closes() const {
     const std::lock_guard lock(m_);
     return closes_;
@@ -134,7 +135,8 @@ class FakeDevice final : public Device {
   std::vector<bool> owned_;
   std::vector<std::uint8_t> buffers_;
   StreamInfo info_;
-  int produced_ = 0, violations_ = 0, opens_ = 0, closes_ = 0, failed_reopens_so_far_ = 0, stalled_closes_ = 0;
+  std::shared_ptr<std::atomic<int>> violations_ = std::make_shared<std::atomic<int>>(0);
+  int produced_ = 0, opens_ = 0, closes_ = 0, failed_reopens_so_far_ = 0, stalled_closes_ = 0;
   bool open_ = false, lost_once_ = false, stalled_ = false, stall_done_ = false;
 };
 

@@ -110,6 +110,7 @@ TEST(ThreadedSource, SlowConsumerGetsTheNewestFrameWithDropsCountedAndNoTornFram
   script.interval = 1ms;  // camera at ~1 kHz, consumer at ~100 Hz
   auto dev = std::make_unique<FakeDevice>(script);
   FakeDevice* fake = dev.get();
+  const auto violations = fake->violations();
   LogRecorder rec;
   auto source = make_threaded_source(std::move(dev), rec.logger(), fast_reopen());
   Frame f;
@@ -144,7 +145,7 @@ TEST(ThreadedSource, SlowConsumerGetsTheNewestFrameWithDropsCountedAndNoTornFram
   EXPECT_LE(st.frames_captured - st.frames_delivered - st.dropped_handoff, 1u);
   EXPECT_EQ(st.losses, 0u);
   source.reset();
-  EXPECT_EQ(fake->violations(), 0);
+  EXPECT_EQ(violations->load(), 0);
 }
 
 TEST(ThreadedSource, SteadyStateDoesNotAllocate) {
@@ -165,6 +166,7 @@ TEST(ThreadedSource, DeviceLossIsReportedOnceLoggedOnceAndReopened) {
   script.failed_reopens = 3;
   auto dev = std::make_unique<FakeDevice>(script);
   FakeDevice* fake = dev.get();
+  const auto violations = fake->violations();
   LogRecorder rec;
   auto source = make_threaded_source(std::move(dev), rec.logger(), fast_reopen());
   EXPECT_EQ(losses_until_frames_after(*source, 10), 1);
@@ -179,7 +181,7 @@ TEST(ThreadedSource, DeviceLossIsReportedOnceLoggedOnceAndReopened) {
   EXPECT_EQ(rec.count("recovered after 4 reopen attempt"), 1);
   EXPECT_EQ(fake->opens(), 5);  // first open, three failures, the reopen
   source.reset();
-  EXPECT_EQ(fake->violations(), 0);
+  EXPECT_EQ(violations->load(), 0);
 }
 
 TEST(ThreadedSource, StallIsALoss) {
@@ -197,6 +199,7 @@ TEST(ThreadedSource, AStallThatOutlivesReopensIsOneEvent) {
   script.stall_reopens = 4;  // reopened three times into the same stall, cured by the fourth
   auto dev = std::make_unique<FakeDevice>(script);
   FakeDevice* fake = dev.get();
+  const auto violations = fake->violations();
   LogRecorder rec;
   auto source = make_threaded_source(std::move(dev), rec.logger(), fast_reopen(100ms));
   EXPECT_EQ(losses_until_frames_after(*source, 5), 1);
@@ -205,6 +208,8 @@ TEST(ThreadedSource, AStallThatOutlivesReopensIsOneEvent) {
   EXPECT_EQ(rec.count("recovered after 4 reopen attempt"), 1);
   EXPECT_EQ(source->stats().losses, 1u);
   EXPECT_EQ(source->stats().reopens, 1u);
+  source.reset();
+  EXPECT_EQ(violations->load(), 0);
 }
 
 TEST(ThreadedSource, AHeldFrameDelaysTheCloseUntilReleased) {
@@ -212,6 +217,7 @@ TEST(ThreadedSource, AHeldFrameDelaysTheCloseUntilReleased) {
   script.lose_at = 3;
   auto dev = std::make_unique<FakeDevice>(script);
   FakeDevice* fake = dev.get();
+  const auto violations = fake->violations();
   auto source = make_threaded_source(std::move(dev), Logger([](auto, auto, auto) {}), fast_reopen());
   Frame held;
   ASSERT_EQ(source->next(held, 2s), Status::ok);
@@ -228,7 +234,7 @@ TEST(ThreadedSource, AHeldFrameDelaysTheCloseUntilReleased) {
   EXPECT_EQ(fake->closes(), 1);
   f.release();
   source.reset();
-  EXPECT_EQ(fake->violations(), 0);
+  EXPECT_EQ(violations->load(), 0);
 }
 
 TEST(ThreadedSource, EndOfStreamAndUnrecoverableFailureAreSticky) {
@@ -291,6 +297,7 @@ TEST(DirectSource, DeliversEveryFrameInOrder) {
   script.end_after = 50;
   auto dev = std::make_unique<FakeDevice>(script);
   FakeDevice* fake = dev.get();
+  const auto violations = fake->violations();
   auto source = make_direct_source(std::move(dev), Logger([](auto, auto, auto) {}));
   Frame f;
   std::uint32_t expect = 0;
@@ -304,7 +311,7 @@ TEST(DirectSource, DeliversEveryFrameInOrder) {
   EXPECT_EQ(expect, 50u);
   EXPECT_EQ(source->stats().frames_delivered, 50u);
   source.reset();
-  EXPECT_EQ(fake->violations(), 0);
+  EXPECT_EQ(violations->load(), 0);
 }
 
 }  // namespace
