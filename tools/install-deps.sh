@@ -14,6 +14,9 @@ packages=(
   gpsd gpsd-clients socat
   clang libclang-rt-14-dev
   valgrind
+  # The V4L2 test against the kernel's vivid driver boots a Debian kernel under QEMU
+  # (tests/capture/vm; CTest label vm).
+  qemu-system-x86 busybox-static cpio xz-utils
 )
 
 missing=()
