@@ -321,6 +321,22 @@ int main(int argc, char** argv) {
           "a fixed exposure on a device without exposure control names the key");
   }
 
+  // ------------------------------- a stable link (what /dev/v4l/by-id/… is) as the device
+  {
+    // The guest has no udev, so no by-id links: make one the way udev does, a symlink.
+    const std::string link = "/tmp/usb-vivid-video-index0";
+    ::unlink(link.c_str());
+    const bool made = ::symlink(path.c_str(), link.c_str()) == 0;
+    auto dev = v4l2::make_device(params_for(link, PixelFormat::grey, 1280, 720), rec.logger());
+    std::string error;
+    const bool opened = made && dev->open(error) == 0;
+    const Grab g = opened ? grab(*dev, 3, 0, 1280, 720) : Grab{};
+    check(g.frames == 3 && dev->info().device == link, "opens by a symlink (as by /dev/v4l/by-id/…)" +
+                                                           (error.empty() ? "" : " (" + error + ")"));
+    dev->close();
+    ::unlink(link.c_str());
+  }
+
   // ----------------------------------------------------------------- gain set, read back
   {
     CaptureParams p = params_for(path, PixelFormat::grey, 1280, 720);
