@@ -324,7 +324,13 @@ int capture(const Args& a, const cap::Logger& log) {
                                  : config::load_file(a.config, overrides);
 
   std::optional<StagedDir> staged;
-  if (!a.out.empty()) staged.emplace(a.out);  // refuses a non-empty DIR before opening the camera
+  bool ffv1 = false;
+  if (!a.out.empty()) {
+    staged.emplace(a.out);  // refuses a non-empty DIR before opening the camera
+    // The encoder probe takes a moment: before streaming starts, not while frames queue up.
+    fs::create_directories(staged->path());
+    ffv1 = recording::ffv1_round_trip_works(staged->path());
+  }
 
   auto source = cap::open_source(cfg.capture, log);
   const cap::StreamInfo info = source->info();
@@ -338,10 +344,7 @@ int capture(const Args& a, const cap::Logger& log) {
   std::unique_ptr<EncoderQueue> queue;
   std::thread encoder;
   std::exception_ptr encoder_error;
-  bool ffv1 = false;
   if (staged) {
-    fs::create_directories(staged->path());
-    ffv1 = recording::ffv1_round_trip_works(staged->path());
     recording::RecordingWriterOptions o;
     o.format = ffv1 ? recording::VideoFormat::ffv1_mkv : recording::VideoFormat::png_sequence;
     o.width_px = info.width_px;
@@ -371,6 +374,7 @@ int capture(const Args& a, const cap::Logger& log) {
   std::int64_t exposure_min_us = 0, exposure_max_us = 0;  // E of the timestamp model
   std::uint32_t dropped = 0;
   cap::Status final_status = cap::Status::ok;
+  cap::SourceStats at_first;
   cap::Frame f;
   while (!g_stop && cap::monotonic_now_ns() - start_ns < static_cast<std::int64_t>(a.seconds * 1e9)) {
     const cap::Status s = source->next(f, kPollTimeout);
@@ -392,6 +396,7 @@ int capture(const Args& a, const cap::Logger& log) {
     // Intervals between consecutive frames only; across a drop they span several frames.
     if (frames > 0 && f.dropped_before() == 0) intervals_ns.push_back(static_cast<double>(f.t_ns() - last_t));
     if (frames == 0) {
+      at_first = source->stats();  // drops before the first frame are not the camera's
       first_t = f.t_ns();
       exposure_min_us = exposure_max_us = f.exposure_us();
     }
@@ -434,8 +439,10 @@ int capture(const Args& a, const cap::Logger& log) {
                 ms(percentile(deviation, 0.99)).c_str(), intervals_ns.size());
   std::printf("drops: %llu by the camera/driver (sequence gaps), %llu in the hand-off (this program too slow), %llu "
               "corrupt buffers, %llu device loss(es), %llu non-increasing timestamps\n",
-              static_cast<unsigned long long>(st.dropped_driver), static_cast<unsigned long long>(st.dropped_handoff),
-              static_cast<unsigned long long>(st.frames_errored), static_cast<unsigned long long>(losses),
+              static_cast<unsigned long long>(st.dropped_driver - at_first.dropped_driver),
+              static_cast<unsigned long long>(st.dropped_handoff - at_first.dropped_handoff),
+              static_cast<unsigned long long>(st.frames_errored - at_first.frames_errored),
+              static_cast<unsigned long long>(losses),
               static_cast<unsigned long long>(not_increasing));
   if (exposure_max_us > 0)
     std::printf("exposure in the timestamp model: %lld–%lld µs\n", static_cast<long long>(exposure_min_us),
