@@ -281,6 +281,7 @@ int CameraDevice::open(std::string& error) {
   stride_ = sc.stride;
   info_.format = chosen;
   info_.device_format = lc_format.toString();
+  info_.colorimetry = sc.colorSpace ? sc.colorSpace->toString() : "not reported";
   info_.width_px = static_cast<int>(sc.size.width);
   info_.height_px = static_cast<int>(sc.size.height);
 
