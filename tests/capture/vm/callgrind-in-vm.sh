@@ -45,6 +45,6 @@ WORK=$work MODE=9p PAYLOAD_DIR=$pay "$tool/run-vivid-test.sh" > "$work/log" 2>&1
 grep -a '^BENCH' "$work/run/console.log"
 for f in GREY NV12 YUYV; do
   out=$pay/out/callgrind.$f
-  ir=$(callgrind_annotate --inclusive=yes "$out" 2>/dev/null | grep -m1 -E 'Device::dequeue' | awk '{gsub(",","",$1); print $1}')
+  ir=$(callgrind_annotate --inclusive=yes --threshold=100 "$out" 2>/dev/null | grep -m1 -E 'Device::dequeue' | awk '{gsub(",","",$1); print $1}')
   echo "callgrind $f 1920x1080: Device::dequeue ${ir:-?} instructions over $frames frames = $(( ${ir:-0} / frames )) per frame"
 done
