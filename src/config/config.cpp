@@ -396,8 +396,31 @@ std::uint8_t mavlink_id(Section& s, const char* key, std::uint8_t def) {
   return static_cast<std::uint8_t>(s.integer(key, def, 1, 255));
 }
 
+/// `device`, `baud`, `rtscts` of a serial line (the daemon opens it; a replay only checks it).
+void read_port(Section& s, serial::SerialConfig& port) {
+  port.device = s.string("device", port.device);
+  port.baud = s.integer("baud", port.baud, 50, 4'000'000);
+  if (!serial::baud_supported(port.baud))
+    s.fail("baud", s.node("baud"), std::to_string(port.baud) + " is not a standard rate (9600, 57600, 115200, 230400, "
+                                                              "460800, 921600, …)");
+  port.rtscts = s.boolean("rtscts", port.rtscts);
+}
+
+std::string describe_number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
 void read_outputs(const Context& ctx, const toml::table& root, output::OutputsConfig& o) {
   Section s(ctx, &root, "outputs");
+  constexpr double kNsPerMs = 1e6;
+  o.utc.max_slew_ppm = s.number("utc_slew_ppm", o.utc.max_slew_ppm, Range{0.0, 100000.0, true, false});
+  o.utc.system_clock_max_error_ns = static_cast<std::int64_t>(
+      s.number("utc_system_clock_max_error_ms", static_cast<double>(o.utc.system_clock_max_error_ns) / kNsPerMs,
+               above(0.0)) *
+      kNsPerMs);
+
   Section n = s.sub("nmea");
   o.nmea = n.boolean("enabled", o.nmea);
   link::NmeaConfig& nc = o.nmea_config;
@@ -412,13 +435,26 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   nc.gsa = n.boolean("gsa", nc.gsa);
   nc.gst = n.boolean("gst", nc.gst);
   nc.hdt = n.boolean("hdt", nc.hdt);
+  nc.zda = n.boolean("zda", nc.zda);
   nc.satellites = n.integer("satellites", nc.satellites, 0, 99);
   nc.fix_quality = n.integer("fix_quality", nc.fix_quality, 1, 8);
   nc.geoid_separation_m = n.number("geoid_separation_m", nc.geoid_separation_m, between(-200.0, 200.0));
   nc.uere_m = n.number("uere_m", nc.uere_m, above(0.0));
   nc.velocity.tau_s = n.number("velocity_tau_s", nc.velocity.tau_s, at_least(0.0));
   nc.velocity.max_gap_s = n.number("velocity_max_gap_s", nc.velocity.max_gap_s, above(0.0));
+  read_port(n, o.nmea_port);
   n.finish();
+  // Combinations a flight controller would silently drop (src/link/README.md).
+  if (!nc.gga) n.fail("gga", n.node("gga"), "must be true: PX4 takes the fix type only from GGA, ArduPilot needs GGA for a fix");
+  if (!nc.rmc) n.fail("rmc", n.node("rmc"), "must be true: ArduPilot needs RMC for a fix and takes the date from it");
+  if (nc.hdt && nc.rate_hz < 4.0) {
+    // Point at hdt if the file sets it, else at rate_hz (hdt is on by default).
+    const char* key = n.node("hdt") ? "hdt" : "rate_hz";
+    n.fail(key, n.node(key),
+           "hdt = true needs rate_hz >= 4, got rate_hz = " + describe_number(nc.rate_hz) +
+               ": ArduPilot drops the GPS yaw when the last HDT is more than 300 ms older than a fix, so below "
+               "4 Hz one lost HDT loses the heading; raise rate_hz or set hdt = false");
+  }
   try {
     link::validate(nc);
   } catch (const std::invalid_argument& e) {
@@ -456,7 +492,6 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   mc.velocity.max_gap_s = m.number("velocity_max_gap_s", mc.velocity.max_gap_s, above(0.0));
   mc.unmeasured_angle_variance_rad2 =
       m.number("unmeasured_angle_variance_rad2", mc.unmeasured_angle_variance_rad2, above(0.0));
-  constexpr double kNsPerMs = 1e6;
   mc.time_sync.max_rtt_ns = static_cast<std::int64_t>(
       m.number("timesync_max_rtt_ms", static_cast<double>(mc.time_sync.max_rtt_ns) / kNsPerMs, above(0.0)) * kNsPerMs);
   mc.time_sync.reset_threshold_ns = static_cast<std::int64_t>(
@@ -468,6 +503,7 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   mc.time_sync.one_way_window_ns = static_cast<std::int64_t>(
       m.number("timesync_window_ms", static_cast<double>(mc.time_sync.one_way_window_ns) / kNsPerMs, above(0.0)) *
       kNsPerMs);
+  read_port(m, o.mavlink_port);
   m.finish();
   try {
     link::validate(mc);
@@ -475,6 +511,16 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
     m.fail("", nullptr, e.what());
   }
   s.finish();
+  try {
+    link::validate(o.utc);
+  } catch (const std::invalid_argument& e) {
+    s.fail("", nullptr, e.what());
+  }
+  // The line budgets and ArduPilot's 150 ms window, from the encoders' worst-case sizes.
+  if (auto p = output::check_lines(o)) {
+    Section& sec = p->section == "outputs.nmea" ? n : m;
+    sec.fail(p->key, sec.node(p->key.c_str()), p->message);
+  }
 }
 
 void apply_overrides(Context& ctx, toml::table& root, const std::vector<Override>& overrides) {

@@ -82,6 +82,35 @@ std::uint32_t message_id(FcStream stream) noexcept {
   return 0;
 }
 
+std::size_t max_frame_bytes(OutMessage message) noexcept {
+  std::size_t payload = 0;
+  switch (message) {
+    case OutMessage::heartbeat: payload = MAVLINK_MSG_ID_HEARTBEAT_LEN; break;
+    case OutMessage::gps_input: payload = MAVLINK_MSG_ID_GPS_INPUT_LEN; break;
+    case OutMessage::vision_position_estimate: payload = MAVLINK_MSG_ID_VISION_POSITION_ESTIMATE_LEN; break;
+    case OutMessage::set_gps_global_origin: payload = MAVLINK_MSG_ID_SET_GPS_GLOBAL_ORIGIN_LEN; break;
+    case OutMessage::landing_target: payload = MAVLINK_MSG_ID_LANDING_TARGET_LEN; break;
+    case OutMessage::timesync: payload = MAVLINK_MSG_ID_TIMESYNC_LEN; break;
+    case OutMessage::command_long: payload = MAVLINK_MSG_ID_COMMAND_LONG_LEN; break;
+  }
+  return payload + MAVLINK_NUM_NON_PAYLOAD_BYTES;
+}
+
+std::size_t max_frame_bytes(FcStream stream) noexcept {
+  std::size_t payload = 0;
+  switch (stream) {
+    case FcStream::attitude: payload = MAVLINK_MSG_ID_ATTITUDE_LEN; break;
+    case FcStream::attitude_quaternion: payload = MAVLINK_MSG_ID_ATTITUDE_QUATERNION_LEN; break;
+    case FcStream::global_position_int: payload = MAVLINK_MSG_ID_GLOBAL_POSITION_INT_LEN; break;
+    case FcStream::altitude: payload = MAVLINK_MSG_ID_ALTITUDE_LEN; break;
+    case FcStream::vfr_hud: payload = MAVLINK_MSG_ID_VFR_HUD_LEN; break;
+    case FcStream::scaled_pressure: payload = MAVLINK_MSG_ID_SCALED_PRESSURE_LEN; break;
+    case FcStream::system_time: payload = MAVLINK_MSG_ID_SYSTEM_TIME_LEN; break;
+    case FcStream::local_position_ned: payload = MAVLINK_MSG_ID_LOCAL_POSITION_NED_LEN; break;
+  }
+  return payload + MAVLINK_NUM_NON_PAYLOAD_BYTES;
+}
+
 // ---- encoder ---------------------------------------------------------------------------
 
 struct MavlinkEncoder::State {
@@ -119,18 +148,18 @@ std::size_t MavlinkEncoder::heartbeat(bool active, std::span<std::uint8_t> out) 
   TVP_ENCODE(heartbeat, hb);
 }
 
-std::size_t MavlinkEncoder::gps_input(const Fix& fix, std::optional<std::int64_t> utc_ns, std::span<std::uint8_t> out) {
+std::size_t MavlinkEncoder::gps_input(const Fix& fix, std::int64_t utc_ns, std::span<std::uint8_t> out) {
   const bool valid = fix.valid && std::isfinite(fix.lat_deg) && std::isfinite(fix.lon_deg) && std::isfinite(fix.alt_m);
   const GroundVelocity vel = velocity_.update(fix);
   mavlink_gps_input_t g{};
   g.time_usec = static_cast<std::uint64_t>(std::max<std::int64_t>(0, fix.t_ns / kNsPerUs));
   g.gps_id = config_.gps_id;
-  if (utc_ns) {
-    const std::int64_t gps_ms = *utc_ns / kNsPerMs - kGpsEpochUnixS * 1000 + config_.gps_leap_seconds * 1000LL;
-    if (gps_ms > 0) {
-      g.time_week = static_cast<std::uint16_t>(gps_ms / kMsPerWeek);
-      g.time_week_ms = static_cast<std::uint32_t>(gps_ms % kMsPerWeek);
-    }
+  // GPS time = UTC + leap seconds, counted from 1980-01-06 (ms resolution, truncated like
+  // a receiver's time of week).
+  const std::int64_t gps_ms = utc_ns / kNsPerMs - kGpsEpochUnixS * 1000 + config_.gps_leap_seconds * 1000LL;
+  if (gps_ms > 0) {
+    g.time_week = static_cast<std::uint16_t>(gps_ms / kMsPerWeek);
+    g.time_week_ms = static_cast<std::uint32_t>(gps_ms % kMsPerWeek);
   }
   // We never measure speed accuracy; velocity only if configured and available.
   std::uint16_t ignore = GPS_INPUT_IGNORE_FLAG_SPEED_ACCURACY;

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 namespace tvp::link {
 
@@ -18,8 +19,11 @@ constexpr double kKmhPerMps = 3.6;
 // as "unknown" to some parsers.
 constexpr double kMinDop = 0.1;
 constexpr double kMaxDop = 99.99;
-// Below this speed the course is noise; RMC/VTG leave it empty (gpsd: track unknown).
-constexpr double kMinSpeedForCourseMps = 0.1;
+constexpr std::int64_t kNsPerCs = 10'000'000;  // the printed time resolution, 10 ms
+constexpr std::int64_t kCsPerS = 100;
+// ArduPilot's NMEA driver prints no fix for rates where one lost HDT already drops the GPS
+// yaw: the epoch period plus the line time must stay below its 300 ms yaw timeout.
+constexpr double kMinHdtRateHz = 4.0;
 
 double rad_to_compass_deg(double rad) noexcept {
   double deg = std::fmod(rad * 180.0 / std::numbers::pi, 360.0);
@@ -39,11 +43,6 @@ class Writer {
     const int n = std::snprintf(buf_ + len_, cap_ - len_, fmt, args...);
     if (n > 0) len_ = std::min(cap_, len_ + static_cast<std::size_t>(n));
   }
-  void put_str(std::string_view s) {
-    const std::size_t n = std::min(s.size(), cap_ - len_);
-    std::copy_n(s.data(), n, buf_ + len_);
-    len_ += n;
-  }
   void begin_sentence(std::string_view talker, const char* type) {
     start_ = len_;
     put("$%.2s%s", talker.data(), type);
@@ -62,22 +61,68 @@ class Writer {
 };
 
 struct UtcParts {
-  char hms[32];   // "hhmmss.ss" or ""
-  char date[32];  // "ddmmyy" or ""
+  char hms[48];   // "hhmmss.ss"
+  char date[48];  // "ddmmyy" (RMC)
+  char zda[48];   // "dd,mm,yyyy" (ZDA)
 };
 
-UtcParts utc_parts(std::optional<std::int64_t> utc_ns) noexcept {
+UtcParts utc_parts(std::int64_t cs) noexcept {
   UtcParts p{};
-  if (!utc_ns) return p;
-  // round to centiseconds first so 59.999 s never prints as "60.00"
-  const std::int64_t cs = (*utc_ns + 5'000'000) / 10'000'000;
-  const std::time_t secs = static_cast<std::time_t>(cs / 100);
+  const std::time_t secs = static_cast<std::time_t>(cs / kCsPerS);
   std::tm tm{};
-  if (gmtime_r(&secs, &tm) == nullptr) return p;
+  gmtime_r(&secs, &tm);
   std::snprintf(p.hms, sizeof p.hms, "%02d%02d%02d.%02d", tm.tm_hour, tm.tm_min, tm.tm_sec,
-                static_cast<int>(cs % 100));
+                static_cast<int>(cs % kCsPerS));
   std::snprintf(p.date, sizeof p.date, "%02d%02d%02d", tm.tm_mday, tm.tm_mon + 1, tm.tm_year % 100);
+  std::snprintf(p.zda, sizeof p.zda, "%02d,%02d,%04d", tm.tm_mday, tm.tm_mon + 1, tm.tm_year + 1900);
   return p;
+}
+
+// Sentence boundaries of an encoded epoch: [begin, end) of each "$...\r\n" and its type.
+struct SentenceSpan {
+  std::string_view type;
+  std::size_t begin, end;
+};
+template <typename F>
+void for_each_sentence(std::string_view epoch, F&& f) {
+  std::size_t begin = 0;
+  while (begin < epoch.size()) {
+    const std::size_t end = epoch.find("\r\n", begin);
+    if (end == std::string_view::npos) return;
+    f(SentenceSpan{epoch.substr(begin + 3, 3), begin, end + 2});
+    begin = end + 2;
+  }
+}
+
+// Fixes whose every printed field has its widest value, for the worst-case sizes: a valid
+// one, a second one moving at just under the largest printable speed (so that speed and
+// course are printed with their widest values), and an invalid one.
+std::size_t widest_epochs(const NmeaConfig& config, std::size_t (*measure)(std::string_view)) {
+  NmeaEncoder enc(config);
+  Fix f;
+  f.t_ns = 1'000'000'000;
+  f.valid = true;
+  f.status = FixStatus::ok;
+  f.lat_deg = -89.9999999;
+  f.lon_deg = -179.9999999;
+  f.alt_m = config.geoid_separation_m - (kNmeaMaxAbsAltitudeM - 0.001);
+  f.sigma_h_m = kNmeaMaxSigmaM - 0.001;  // HDOP and PDOP at their 99.99 ceiling too
+  f.sigma_v_m = kNmeaMaxSigmaM - 0.001;
+  f.yaw_valid = true;
+  f.yaw_rad = -0.0001;  // 359.99°
+  // 23:59:59.99 on 31 Dec 2099: every time field is fixed-width anyway.
+  constexpr std::int64_t kUtcNs = 4'102'444'799'990'000'000;
+  std::size_t worst = measure(enc.encode(f, kUtcNs));
+  const double dt_s = std::min(0.2, 0.5 * config.velocity.max_gap_s);  // within the velocity's gap limit
+  const double speed_mps = (kNmeaMaxSpeedKnots - 0.001) / kKnotsPerMps;
+  const double course_rad = -0.02 * std::numbers::pi / 180.0;  // 359.98°
+  f.t_ns += static_cast<std::int64_t>(dt_s * 1e9);
+  f.uav_ned_m = speed_mps * dt_s * Eigen::Vector3d(std::cos(course_rad), std::sin(course_rad), 0.0);
+  worst = std::max(worst, measure(enc.encode(f, kUtcNs + 200'000'000)));
+  f.valid = false;
+  f.status = FixStatus::no_target;
+  worst = std::max(worst, measure(enc.encode(f, kUtcNs + 400'000'000)));
+  return worst;
 }
 
 bool parse_double(std::string_view s, double& out) noexcept {
@@ -118,12 +163,33 @@ void validate(const NmeaConfig& c) {
   if (c.talker.size() != 2 || !std::all_of(c.talker.begin(), c.talker.end(), [](char ch) { return ch >= 'A' && ch <= 'Z'; }))
     fail("talker", "must be two capital letters (GP, GN), got \"" + c.talker + "\"");
   if (!(c.rate_hz >= 1.0 && c.rate_hz <= 20.0)) fail("rate_hz", "must be 1–20 Hz, got " + std::to_string(c.rate_hz));
+  if (!c.gga) fail("gga", "must be true: PX4 takes the fix type only from GGA and ArduPilot needs GGA for a fix");
+  if (!c.rmc) fail("rmc", "must be true: ArduPilot needs RMC for a fix (and takes the date from it)");
+  if (c.hdt && c.rate_hz < kMinHdtRateHz)
+    fail("hdt", "needs rate_hz >= 4 (got " + std::to_string(c.rate_hz) +
+                    "): ArduPilot drops the GPS yaw when its last HDT is 300 ms older than a fix, so below 4 Hz "
+                    "one lost HDT loses the heading; raise rate_hz or set hdt = false");
   if (c.satellites < 0 || c.satellites > 99) fail("satellites", "must be 0–99");
   if (c.fix_quality < 1 || c.fix_quality > 8) fail("fix_quality", "must be 1–8 (1 = GPS fix)");
   if (!(std::abs(c.geoid_separation_m) < 200.0)) fail("geoid_separation_m", "must be within ±200 m");
   if (!(c.uere_m > 0.0)) fail("uere_m", "must be > 0");
   if (!(c.velocity.tau_s >= 0.0)) fail("velocity.tau_s", "must be ≥ 0");
   if (!(c.velocity.max_gap_s > 0.0)) fail("velocity.max_gap_s", "must be > 0");
+}
+
+std::size_t NmeaEncoder::worst_case_epoch_bytes(const NmeaConfig& config) {
+  return widest_epochs(config, [](std::string_view epoch) { return epoch.size(); });
+}
+
+std::size_t NmeaEncoder::worst_case_fix_window_bytes(const NmeaConfig& config) {
+  return widest_epochs(config, [](std::string_view epoch) {
+    std::size_t first_end = 0, rmc_end = 0;
+    for_each_sentence(epoch, [&](const SentenceSpan& s) {
+      if ((s.type == "VTG" || s.type == "GGA" || s.type == "RMC") && first_end == 0) first_end = s.end;
+      if (s.type == "RMC") rmc_end = s.end;
+    });
+    return rmc_end - first_end;
+  });
 }
 
 std::uint8_t nmea_checksum(std::string_view body) noexcept {
@@ -147,10 +213,25 @@ NmeaEncoder::NmeaEncoder(NmeaConfig config) : config_(std::move(config)), veloci
   validate(config_);
 }
 
-std::string_view NmeaEncoder::encode(const Fix& fix, std::optional<std::int64_t> utc_ns) {
-  const bool valid = fix.valid && std::isfinite(fix.lat_deg) && std::isfinite(fix.lon_deg) && std::isfinite(fix.alt_m);
+std::string_view NmeaEncoder::encode(const Fix& fix, std::int64_t utc_ns) {
+  const double alt_msl_m = fix.alt_m - config_.geoid_separation_m;
+  // A fix we cannot print within the field widths is no tethered UAV's fix (kNmeaMax*).
+  const bool valid = fix.valid && std::isfinite(fix.lat_deg) && std::isfinite(fix.lon_deg) &&
+                     std::abs(fix.lat_deg) <= 90.0 && std::abs(fix.lon_deg) <= 180.0 &&
+                     std::abs(alt_msl_m) < kNmeaMaxAbsAltitudeM && fix.sigma_h_m >= 0.0 &&
+                     fix.sigma_h_m < kNmeaMaxSigmaM && fix.sigma_v_m >= 0.0 && fix.sigma_v_m < kNmeaMaxSigmaM;
   const GroundVelocity vel = velocity_.update(fix);
-  const UtcParts t = utc_parts(utc_ns);
+
+  // Time: round to the printed centiseconds first (59.999 s never prints as "60.00"), then
+  // keep it strictly later than the previous epoch's.
+  std::int64_t cs = utc_ns >= 0 ? (utc_ns + kNsPerCs / 2) / kNsPerCs : 0;
+  if (cs <= last_cs_) {
+    cs = last_cs_ + 1;
+    ++counters_.time_clamped;
+  }
+  last_cs_ = cs;
+  ++counters_.epochs;
+  const UtcParts t = utc_parts(cs);
   const std::string_view talker = config_.talker;
 
   char lat[20] = "", lon[20] = "";
@@ -166,53 +247,31 @@ std::string_view NmeaEncoder::encode(const Fix& fix, std::optional<std::int64_t>
   const double vdop = std::clamp(fix.sigma_v_m / config_.uere_m, kMinDop, kMaxDop);
   const double pdop = std::min(std::hypot(hdop, vdop), kMaxDop);
 
-  const bool have_vel = valid && vel.valid;
-  const double speed_mps = have_vel ? std::hypot(vel.ned_mps.x(), vel.ned_mps.y()) : 0.0;
-  char course[16] = "";
-  if (have_vel && speed_mps >= kMinSpeedForCourseMps)
-    std::snprintf(course, sizeof course, "%.2f", rad_to_compass_deg(std::atan2(vel.ned_mps.y(), vel.ned_mps.x())));
-  char speed_kn[16] = "", speed_kmh[16] = "";
+  // Speed and course always together: PX4 turns an empty course into 0° (north) and
+  // ArduPilot keeps the previous one, so a speed without its course is a wrong velocity
+  // vector in both. Even when hovering the course is the direction of the velocity we
+  // report (its noise does not matter: both FCs rebuild north/east = speed × cos/sin course,
+  // which is exactly our estimate). Without an estimate (first fix after an acquisition)
+  // both fields are empty, as a receiver does without a velocity solution.
+  const double speed_mps = vel.valid ? std::hypot(vel.ned_mps.x(), vel.ned_mps.y()) : 0.0;
+  const bool have_vel = valid && vel.valid && std::isfinite(speed_mps) && speed_mps * kKnotsPerMps < kNmeaMaxSpeedKnots;
+  char course[16] = "", speed_kn[16] = "", speed_kmh[16] = "";
   if (have_vel) {
+    std::snprintf(course, sizeof course, "%.2f", rad_to_compass_deg(std::atan2(vel.ned_mps.y(), vel.ned_mps.x())));
     std::snprintf(speed_kn, sizeof speed_kn, "%.3f", speed_mps * kKnotsPerMps);
     std::snprintf(speed_kmh, sizeof speed_kmh, "%.3f", speed_mps * kKmhPerMps);
   }
   const char* mode = valid ? "A" : "N";  // NMEA 2.3 mode indicator: autonomous / not valid
 
   Writer w(buf_.data(), buf_.size());
-  if (config_.gga) {
-    w.begin_sentence(talker, "GGA");
-    if (valid) {
-      w.put(",%s,%s,%s,%s,%s,%d,%02d,%.2f,%.3f,M,%.3f,M,,", t.hms, lat, ns_field, lon, ew_field,
-            config_.fix_quality, config_.satellites, hdop, fix.alt_m - config_.geoid_separation_m,
-            config_.geoid_separation_m);
-    } else {
-      w.put(",%s,,,,,0,00,,,M,,M,,", t.hms);
-    }
-    w.end_sentence();
-  }
-  if (config_.rmc) {
-    w.begin_sentence(talker, "RMC");
-    w.put(",%s,%s,%s,%s,%s,%s,%s,%s,%s,,,%s", t.hms, valid ? "A" : "V", lat, ns_field, lon, ew_field,
-          speed_kn, course, t.date, mode);
-    w.end_sentence();
-  }
-  if (config_.vtg) {
-    w.begin_sentence(talker, "VTG");
-    w.put(",%s,T,,M,%s,N,%s,K,%s", course, speed_kn, speed_kmh, mode);
-    w.end_sentence();
-  }
-  if (config_.gsa) {
-    // No satellites are used: the 12 PRN fields stay empty.
-    w.begin_sentence(talker, "GSA");
-    if (valid) {
-      w.put(",A,3,,,,,,,,,,,,,%.2f,%.2f,%.2f", pdop, hdop, vdop);
-    } else {
-      w.put(",A,1,,,,,,,,,,,,,,,");
-    }
+  if (config_.zda) {
+    w.begin_sentence(talker, "ZDA");
+    w.put(",%s,%s,00,00", t.hms, t.zda);  // local zone offset 0: the time is UTC
     w.end_sentence();
   }
   if (config_.gst && valid) {
     // σ of latitude and longitude are both the per-axis σ_h; the error ellipse is a circle.
+    // PX4 makes eph = √(σ_lat² + σ_lon²) = √2·σ_h of it, epv = σ_alt.
     w.begin_sentence(talker, "GST");
     w.put(",%s,%.3f,%.3f,%.3f,0.0,%.3f,%.3f,%.3f", t.hms, config_.uere_m, fix.sigma_h_m, fix.sigma_h_m,
           fix.sigma_h_m, fix.sigma_h_m, fix.sigma_v_m);
@@ -225,6 +284,37 @@ std::string_view NmeaEncoder::encode(const Fix& fix, std::optional<std::int64_t>
     } else {
       w.put(",,T");
     }
+    w.end_sentence();
+  }
+  if (config_.gsa) {
+    // No satellites are used: the 12 PRN fields stay empty.
+    w.begin_sentence(talker, "GSA");
+    if (valid) {
+      w.put(",A,3,,,,,,,,,,,,,%.2f,%.2f,%.2f", pdop, hdop, vdop);
+    } else {
+      w.put(",A,1,,,,,,,,,,,,,,,");
+    }
+    w.end_sentence();
+  }
+  if (config_.vtg) {
+    w.begin_sentence(talker, "VTG");
+    w.put(",%s,T,,M,%s,N,%s,K,%s", course, speed_kn, speed_kmh, mode);
+    w.end_sentence();
+  }
+  if (config_.gga) {
+    w.begin_sentence(talker, "GGA");
+    if (valid) {
+      w.put(",%s,%s,%s,%s,%s,%d,%02d,%.2f,%.3f,M,%.3f,M,,", t.hms, lat, ns_field, lon, ew_field,
+            config_.fix_quality, config_.satellites, hdop, alt_msl_m, config_.geoid_separation_m);
+    } else {
+      w.put(",%s,,,,,0,00,,,M,,M,,", t.hms);
+    }
+    w.end_sentence();
+  }
+  if (config_.rmc) {
+    w.begin_sentence(talker, "RMC");
+    w.put(",%s,%s,%s,%s,%s,%s,%s,%s,%s,,,%s", t.hms, valid ? "A" : "V", lat, ns_field, lon, ew_field,
+          speed_kn, course, t.date, mode);
     w.end_sentence();
   }
   len_ = w.size();

@@ -1,5 +1,6 @@
 #include "tvp/recording/files.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tvp::recording {
@@ -44,10 +45,15 @@ bool require_group(const CsvTable& t, std::initializer_list<const char*> names) 
 std::vector<FrameRow> parse_frames_csv(const CsvTable& t) {
   const std::size_t ci = t.require_column("index");
   const std::size_t ct = t.require_column("t_ns");
+  const Col cu = t.find_column("utc_ns");
   std::vector<FrameRow> rows;
   rows.reserve(t.rows());
   for (std::size_t r = 0; r < t.rows(); ++r) {
-    FrameRow f{t.get_int(r, ci), t.get_int(r, ct)};
+    FrameRow f{t.get_int(r, ci), t.get_int(r, ct), std::nullopt};
+    if (cu && !t.cell(r, *cu).empty()) {
+      f.utc_ns = t.get_int(r, *cu);
+      if (*f.utc_ns < 0) t.fail(r, *cu, "utc_ns " + std::to_string(*f.utc_ns) + " before 1970");
+    }
     if (f.index != static_cast<std::int64_t>(r))
       t.fail(r, ci, "index " + std::to_string(f.index) + ", expected " + std::to_string(r) +
                         " (frames are numbered 0, 1, 2, ... in video order)");
@@ -60,9 +66,11 @@ std::vector<FrameRow> parse_frames_csv(const CsvTable& t) {
 std::vector<FrameRow> read_frames_csv(const std::string& path) { return parse_frames_csv(CsvTable::read_file(path)); }
 
 void write_frames_csv(const std::string& path, const std::vector<FrameRow>& rows) {
-  CsvWriter w(path, {"index", "t_ns"});
+  const bool utc = std::any_of(rows.begin(), rows.end(), [](const FrameRow& f) { return f.utc_ns.has_value(); });
+  CsvWriter w(path, utc ? std::vector<std::string>{"index", "t_ns", "utc_ns"} : std::vector<std::string>{"index", "t_ns"});
   for (const auto& f : rows) {
     w.integer(f.index).integer(f.t_ns);
+    if (utc) f.utc_ns ? w.integer(*f.utc_ns) : w.empty();
     w.end_row();
   }
   w.close();

@@ -94,15 +94,19 @@ RecordingWriter::RecordingWriter(const std::string& dir, const RecordingWriterOp
                             join(dir, options.format == VideoFormat::ffv1_mkv ? RecordingLayout::video_mkv
                                                                               : RecordingLayout::frames_dir),
                             options.width_px, options.height_px, options.fps)),
-      frames_csv_(join(dir, RecordingLayout::frames_csv), {"index", "t_ns"}),
-      telemetry_(join(dir, RecordingLayout::telemetry_csv)) {}
+      frames_csv_(join(dir, RecordingLayout::frames_csv),
+                  options.utc_column ? std::vector<std::string>{"index", "t_ns", "utc_ns"}
+                                     : std::vector<std::string>{"index", "t_ns"}),
+      telemetry_(join(dir, RecordingLayout::telemetry_csv)),
+      utc_column_(options.utc_column) {}
 
-void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns) {
+void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns, std::optional<std::int64_t> utc_ns) {
   if (index_ > 0 && t_ns <= last_t_ns_)
     throw CsvError(frames_csv_.path() + ": frame " + std::to_string(index_) + " t_ns " + std::to_string(t_ns) +
                    " not after the previous frame's " + std::to_string(last_t_ns_));
   sink_->write(grey);
   frames_csv_.integer(index_).integer(t_ns);
+  if (utc_column_) utc_ns ? frames_csv_.integer(*utc_ns) : frames_csv_.empty();
   frames_csv_.end_row();
   ++index_;
   last_t_ns_ = t_ns;

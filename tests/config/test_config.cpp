@@ -145,6 +145,69 @@ TEST(Config, OutputsErrorsNameTheNestedSection) {
             std::string::npos);
 }
 
+TEST(Config, OutputsSerialLinesAndTimeKeys) {
+  const Config d = load_string("", "t.toml", "");
+  EXPECT_EQ(d.outputs.nmea_port.baud, 115200);
+  EXPECT_EQ(d.outputs.mavlink_port.baud, 921600);
+  EXPECT_TRUE(d.outputs.nmea_config.zda);
+  EXPECT_DOUBLE_EQ(d.outputs.utc.max_slew_ppm, 500.0);
+  const Config c = load_string(
+      "[outputs]\nutc_slew_ppm = 1000\nutc_system_clock_max_error_ms = 20\n"
+      "[outputs.nmea]\ndevice = \"/dev/ttyS1\"\nbaud = 230400\nrtscts = true\nzda = false\n"
+      "[outputs.mavlink]\ndevice = \"/dev/serial/by-id/usb-FTDI\"\nbaud = 460800\n",
+      "t.toml", "");
+  EXPECT_EQ(c.outputs.nmea_port.device, "/dev/ttyS1");
+  EXPECT_EQ(c.outputs.nmea_port.baud, 230400);
+  EXPECT_TRUE(c.outputs.nmea_port.rtscts);
+  EXPECT_FALSE(c.outputs.nmea_config.zda);
+  EXPECT_EQ(c.outputs.mavlink_port.device, "/dev/serial/by-id/usb-FTDI");
+  EXPECT_EQ(c.outputs.mavlink_port.baud, 460800);
+  EXPECT_FALSE(c.outputs.mavlink_port.rtscts);
+  EXPECT_DOUBLE_EQ(c.outputs.utc.max_slew_ppm, 1000.0);
+  EXPECT_EQ(c.outputs.utc.system_clock_max_error_ns, 20'000'000);
+}
+
+// Combinations a flight controller would silently drop are refused when the file is read,
+// naming the file, line and keys.
+TEST(Config, RefusesWhatTheFlightControllersWouldDrop) {
+  // HDT below 4 Hz: ArduPilot loses the heading with one lost HDT.
+  std::string e = error_of("[outputs.nmea]\nrate_hz = 2\nhdt = true\n");
+  EXPECT_NE(e.find("t.toml:3: [outputs.nmea] hdt: hdt = true needs rate_hz >= 4, got rate_hz = 2"), std::string::npos) << e;
+  e = error_of("[outputs.nmea]\nrate_hz = 3\n");  // hdt on by default: the line of rate_hz
+  EXPECT_NE(e.find("t.toml:2: [outputs.nmea] rate_hz: hdt = true needs rate_hz >= 4"), std::string::npos) << e;
+  EXPECT_EQ(error_of("[outputs.nmea]\nrate_hz = 3\nhdt = false\n"), "(no error)");
+  // An epoch's worst-case bytes × rate above 80 % of the line.
+  e = error_of("[outputs.nmea]\nrate_hz = 20\nbaud = 57600\n");
+  EXPECT_NE(e.find("t.toml:2: [outputs.nmea] rate_hz: an epoch is up to "), std::string::npos) << e;
+  EXPECT_NE(e.find("at baud = 57600"), std::string::npos) << e;
+  EXPECT_EQ(error_of("[outputs.nmea]\nrate_hz = 20\nbaud = 230400\n"), "(no error)");
+  // ArduPilot's 150 ms for VTG, GGA, RMC at 9600 baud (1 Hz fits the budget, not the window).
+  e = error_of("[outputs.nmea]\nrate_hz = 1\nhdt = false\nzda = false\ngst = false\ngsa = false\nbaud = 9600\n");
+  EXPECT_NE(e.find("t.toml:7: [outputs.nmea] baud: "), std::string::npos) << e;
+  EXPECT_NE(e.find("150 ms"), std::string::npos) << e;
+  EXPECT_EQ(error_of("[outputs.nmea]\nrate_hz = 1\nhdt = false\nzda = false\ngst = false\ngsa = false\nvtg = false\n"
+                     "baud = 9600\n"),
+            "(no error)");
+  // A disabled stream is not checked.
+  EXPECT_EQ(error_of("[outputs.nmea]\nenabled = false\nrate_hz = 20\nbaud = 9600\n"), "(no error)");
+  // GGA and RMC are needed by both FCs.
+  EXPECT_NE(error_of("[outputs.nmea]\ngga = false\n").find("t.toml:2: [outputs.nmea] gga: must be true"), std::string::npos);
+  EXPECT_NE(error_of("[outputs.nmea]\nrmc = false\n").find("t.toml:2: [outputs.nmea] rmc: must be true"), std::string::npos);
+  // MAVLink: our messages × rates, and the telemetry we ask for, against the baud.
+  e = error_of("[outputs.mavlink]\nbaud = 57600\nvision_position = true\nvision_position_rate_hz = 100\n"
+               "landing_target = true\nlanding_target_rate_hz = 100\n");
+  EXPECT_NE(e.find("t.toml:2: [outputs.mavlink] baud: our messages need up to"), std::string::npos) << e;
+  e = error_of("[outputs.mavlink]\nbaud = 19200\n");
+  EXPECT_NE(e.find("t.toml:2: [outputs.mavlink] baud: the telemetry we ask the FC for"), std::string::npos) << e;
+  e = error_of("[outputs.mavlink]\nbaud = 12345\n");
+  EXPECT_NE(e.find("t.toml:2: [outputs.mavlink] baud: 12345 is not a standard rate"), std::string::npos) << e;
+  e = error_of("", {Override::parse("outputs.nmea.rate_hz=2")});
+  EXPECT_NE(e.find("--set outputs.nmea.rate_hz=2: [outputs.nmea] rate_hz: hdt = true needs rate_hz >= 4"), std::string::npos)
+      << e;
+  e = error_of("[outputs]\nutc_slew_ppm = 500000\n");
+  EXPECT_NE(e.find("t.toml:2: [outputs] utc_slew_ppm: expected a number in (0, 100000]"), std::string::npos) << e;
+}
+
 TEST(Config, EmptyFileGivesDefaults) {
   const Config c = load_string("", "t.toml", "");
   EXPECT_EQ(c.camera.width_px, 1920);

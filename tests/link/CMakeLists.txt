@@ -1,6 +1,6 @@
-tvp_add_test(link_nmea_test SOURCES test_nmea.cpp DEPS tvp::link)
+tvp_add_test(link_nmea_test SOURCES test_nmea.cpp DEPS tvp::link tvp_test_fc_oracles)
 tvp_add_test(link_time_sync_test SOURCES test_time_sync.cpp DEPS tvp::link)
-tvp_add_test(link_mavlink_test SOURCES test_mavlink.cpp DEPS tvp::link)
+tvp_add_test(link_mavlink_test SOURCES test_mavlink.cpp DEPS tvp::link tvp_test_fc_oracles)
 tvp_add_test(link_stream_requester_test SOURCES test_stream_requester.cpp DEPS tvp::link)
 tvp_add_test(link_rate_gate_test SOURCES test_rate_gate.cpp DEPS tvp::link)
 
@@ -23,3 +23,12 @@ set_tests_properties(link_pymavlink_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 
 if(TVP_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# Our models of the flight controllers' parsers (PX4 GPSDriverNMEA, ArduPilot AP_GPS_NMEA and
+# AP_GPS_MAV), used by the link, output, replay and golden tests.
+add_library(tvp_test_fc_oracles STATIC fc_oracles.cpp)
+target_include_directories(tvp_test_fc_oracles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tvp_test_fc_oracles PRIVATE tvp_mavlink_headers)
+tvp_target_warnings(tvp_test_fc_oracles)
+tvp_add_test(link_fc_oracles_test SOURCES test_fc_oracles.cpp DEPS tvp::link tvp_test_fc_oracles)
+tvp_add_test(link_utc_time_test SOURCES test_utc_time.cpp DEPS tvp::link)

@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
       tvp::Fix lost = fix;
       lost.valid = false;
       lost.status = tvp::FixStatus::no_target;
-      send(enc.gps_input(lost, std::nullopt, buf));
+      send(enc.gps_input(lost, utc_ns, buf));
       send(enc.vision_position_estimate(fix, buf));
       send(enc.landing_target(fix, att, std::nullopt, buf));
       send(enc_px4.landing_target(fix, att, local, buf));

@@ -162,13 +162,14 @@ def run(peer, ours, theirs):
     gps = received["GPS_INPUT"]
     north = [m for m in gps if m.fix_type == mav.GPS_FIX_TYPE_3D_FIX and m.yaw == 36000]
     check(north, "GPS_INPUT with a north heading sends yaw 36000")
+    gps_ms = fx["utc_ns"] // 1_000_000 - 315_964_800_000 + 18_000
     lost = [m for m in gps if m.fix_type == mav.GPS_FIX_TYPE_NO_FIX]
     check(lost, "GPS_INPUT for an invalid fix has fix_type NO_FIX")
-    for m in lost:
-        check(m.lat == 0 and m.lon == 0 and m.yaw == 0 and m.time_week == 0 and m.satellites_visible == 0
+    for m in lost:  # no position, but still the GPS week and time of week
+        check(m.lat == 0 and m.lon == 0 and m.yaw == 0 and m.satellites_visible == 0
+              and m.time_week == gps_ms // 604_800_000 and m.time_week_ms == gps_ms % 604_800_000
               and m.ignore_flags & mav.GPS_INPUT_IGNORE_FLAG_HORIZONTAL_ACCURACY, f"invalid GPS_INPUT {m}")
     g = [m for m in gps if m.fix_type == mav.GPS_FIX_TYPE_3D_FIX and m.yaw != 36000][0]
-    gps_ms = fx["utc_ns"] // 1_000_000 - 315_964_800_000 + 18_000
     check(g.time_usec == fx["t_ns"] // 1000, f"GPS_INPUT.time_usec {g.time_usec}")
     check(g.gps_id == 0, "gps_id")
     check(g.ignore_flags == (mav.GPS_INPUT_IGNORE_FLAG_VEL_HORIZ | mav.GPS_INPUT_IGNORE_FLAG_VEL_VERT

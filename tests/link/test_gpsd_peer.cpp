@@ -15,6 +15,7 @@
 #include <netinet/in.h>
 #include <numbers>
 #include <poll.h>
+#include <set>
 #include <string>
 #include <sys/socket.h>
 #include <thread>
@@ -130,6 +131,9 @@ TEST(GpsdPeer, ReportsOurPositionAltitudeTrackHeadingAndNoFix) {
   int tpv_matched = 0, tpv_with_track = 0, att_seen = 0, mode1_seen = 0, mode3_seen = 0;
   double worst_dlat = 0, worst_dlon = 0, worst_dalt = 0, worst_dtrack = 0, worst_dheading = 0;
   bool invalid_phase = false;
+  std::set<std::string> tpv_times;
+  int cycles_seen = 0;
+  constexpr int kGpsdLearningCycles = 3;
 
   auto handle = [&](const std::string& line) {
     // gpsd 3.22 (Debian 12) writes ATT objects that are not valid JSON (`,,` and a missing
@@ -151,6 +155,11 @@ TEST(GpsdPeer, ReportsOurPositionAltitudeTrackHeadingAndNoFix) {
       if (mode == 3) ++mode3_seen;
       if (mode == 1 && invalid_phase) ++mode1_seen;
       if (mode != 3 || !j.contains("time")) return;
+      // gpsd learns which sentence ends a cycle from the first cycles it sees; until then it
+      // reports after every sentence, e.g. after ZDA with the new time and the previous
+      // position. From the fourth cycle on every TPV must be exact.
+      if (tpv_times.insert(j["time"].get<std::string>()).second) ++cycles_seen;
+      if (cycles_seen <= kGpsdLearningCycles) return;
       const auto it = sent.find(j["time"].get<std::string>());
       if (it == sent.end()) return;
       ++tpv_matched;

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "fc_oracles.hpp"
+
 namespace tvp::link {
 namespace {
 
@@ -145,7 +147,7 @@ TEST(MavlinkEncoder, FramesAreValidMavlink2) {
   f.sigma_v_m = 0.5;
   Bytes s;
   append(s, [&](auto out) { return enc.heartbeat(true, out); });
-  append(s, [&](auto out) { return enc.gps_input(f, std::nullopt, out); });
+  append(s, [&](auto out) { return enc.gps_input(f, 1'797'154'215'000'000'000, out); });
   append(s, [&](auto out) { return enc.vision_position_estimate(f, out); });
   append(s, [&](auto out) { return enc.set_gps_global_origin(GeoPoint{48, 11, 470}, 5, out); });
   append(s, [&](auto out) { return enc.landing_target(f, AttitudeSample{}, std::nullopt, out); });
@@ -173,7 +175,93 @@ TEST(MavlinkEncoder, FramesAreValidMavlink2) {
   EXPECT_EQ(enc_px4.landing_target(f, AttitudeSample{}, std::nullopt, buf), 0U);
   EXPECT_GT(enc_px4.landing_target(f, AttitudeSample{}, Eigen::Vector3d(0, 0, -30), buf), 0U);
   std::array<std::uint8_t, 100> small{};
-  EXPECT_EQ(enc.gps_input(f, std::nullopt, small), 0U);
+  EXPECT_EQ(enc.gps_input(f, 1'797'154'215'000'000'000, small), 0U);
+}
+
+TEST(MavlinkEncoder, MaxFrameBytesBoundsEveryFrameWeWrite) {
+  MavlinkConfig cfg;
+  MavlinkEncoder enc(cfg);
+  std::array<std::uint8_t, kMavlinkMaxFrameBytes> buf{};
+  Fix f;
+  f.t_ns = 1'000'000'000;
+  f.valid = true;
+  f.lat_deg = -89.9999999;
+  f.lon_deg = -179.9999999;
+  f.alt_m = -400.0;
+  f.uav_ned_m = Eigen::Vector3d(-123.4, 567.8, -300.0);
+  f.yaw_valid = true;
+  f.yaw_rad = -3.1;
+  f.sigma_h_m = f.sigma_v_m = 1e3;
+  f.sigma_yaw_rad = 0.1;
+  EXPECT_LE(enc.heartbeat(true, buf), max_frame_bytes(OutMessage::heartbeat));
+  EXPECT_EQ(enc.gps_input(f, 4'102'444'799'000'000'000, buf), max_frame_bytes(OutMessage::gps_input));
+  EXPECT_LE(enc.vision_position_estimate(f, buf), max_frame_bytes(OutMessage::vision_position_estimate));
+  EXPECT_LE(enc.set_gps_global_origin(GeoPoint{-89, -179, 4000}, 1, buf), max_frame_bytes(OutMessage::set_gps_global_origin));
+  EXPECT_LE(enc.landing_target(f, AttitudeSample{0, 0.1, -0.1, 2.0}, std::nullopt, buf),
+            max_frame_bytes(OutMessage::landing_target));
+  EXPECT_LE(enc.timesync_request(1, buf), max_frame_bytes(OutMessage::timesync));
+  EXPECT_LE(enc.set_message_interval(FcStream::attitude, 50, buf), max_frame_bytes(OutMessage::command_long));
+  EXPECT_EQ(max_frame_bytes(OutMessage::gps_input), 65U + 12U);  // GPS_INPUT: 63 + 2 (yaw) payload bytes
+}
+
+// GPS_INPUT as ArduPilot's AP_GPS_MAV::handle_msg reads it (tests/link/fc_oracles.hpp):
+// valid fixes are 3D fixes time-aligned by their GPS week and time of week (GPS = UTC + 18 s),
+// invalid ones NO_FIX, the week/ms monotonic across the GPS week boundary.
+TEST(GpsInputVsArduPilot, WeekAndTimeOfWeekAlignEveryValidFix) {
+  MavlinkConfig cfg;
+  MavlinkEncoder enc(cfg);
+  std::array<std::uint8_t, kMavlinkMaxFrameBytes> buf{};
+  test::ArduPilotGpsInputOracle ap;
+  // Saturday 2026-12-12 23:59:40 UTC + 18 s leap = 23:59:58 GPS: the GPS week ends 2 s later.
+  const std::int64_t utc0 = 1'797'119'980'000'000'000;
+  std::vector<std::int64_t> utc;
+  std::vector<Fix> fixes;
+  for (int k = 0; k < 25; ++k) {
+    Fix f;
+    f.t_ns = 1'000'000'000 + k * 200'000'000LL;
+    f.valid = k < 8 || k > 12;
+    f.status = f.valid ? FixStatus::ok : FixStatus::no_target;
+    f.lat_deg = 47.3977419 + 1e-6 * k;
+    f.lon_deg = 8.5455938;
+    f.alt_m = 535.25;
+    f.sigma_h_m = 0.3;
+    f.sigma_v_m = 0.6;
+    f.yaw_valid = true;
+    f.yaw_rad = 0.5;
+    fixes.push_back(f);
+    utc.push_back(utc0 + k * 200'000'000LL);
+    ap.feed(std::span(buf.data(), enc.gps_input(f, utc.back(), buf)));
+  }
+  const auto& m = ap.messages();
+  ASSERT_EQ(m.size(), 25U);
+  std::uint32_t last_ts = 0;
+  bool crossed = false;
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    SCOPED_TRACE("message " + std::to_string(k));
+    const test::GpsTime t = test::gps_time_of(utc[k]);
+    EXPECT_EQ(m[k].time_week, t.week);
+    EXPECT_EQ(m[k].time_week_ms, t.week_ms);
+    crossed = crossed || (k > 0 && m[k].time_week > m[k - 1].time_week);
+    if (!fixes[k].valid) {
+      EXPECT_EQ(m[k].status, 1);  // NO_FIX
+      EXPECT_FALSE(m[k].time_aligned);
+      EXPECT_FALSE(m[k].have_gps_yaw);
+      EXPECT_FALSE(m[k].have_horizontal_accuracy);
+      continue;
+    }
+    EXPECT_EQ(m[k].status, 3);
+    EXPECT_TRUE(m[k].time_aligned);
+    EXPECT_GT(m[k].jitter_timestamp_ms, last_ts);
+    last_ts = m[k].jitter_timestamp_ms;
+    EXPECT_EQ(m[k].lat_e7, static_cast<std::int32_t>(std::llround(fixes[k].lat_deg * 1e7)));
+    EXPECT_EQ(m[k].alt_cm, 53525);
+    EXPECT_NEAR(m[k].horizontal_accuracy_m, 0.3, 1e-6);
+    EXPECT_NEAR(m[k].vertical_accuracy_m, 0.6, 1e-6);
+    EXPECT_TRUE(m[k].have_gps_yaw);
+    EXPECT_NEAR(m[k].gps_yaw_deg, 0.5 * 180 / M_PI, 0.01);
+    EXPECT_FALSE(m[k].have_velocity);  // send_velocity = false: ArduPilot keeps velocity 0
+  }
+  EXPECT_TRUE(crossed) << "the flight crosses a GPS week boundary";
 }
 
 // Stream of ATTITUDE frames (v2, every 5th v1), frame i carrying roll = i·1e-4 and pitch/yaw

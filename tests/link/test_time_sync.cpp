@@ -89,12 +89,5 @@ TEST(TimeSync, SingleOutlierDoesNotResetButAClockStepDoes) {
   EXPECT_EQ(*sync.offset_ns(), fc.offset_ns);
 }
 
-TEST(UtcClock, MapsMonotonicToUtc) {
-  UtcClock utc;
-  EXPECT_FALSE(utc.utc_ns(5));
-  utc.update(1'700'000'000'000'000'000, 42'000'000'000);
-  EXPECT_EQ(*utc.utc_ns(43'000'000'000), 1'700'000'001'000'000'000);
-}
-
 }  // namespace
 }  // namespace tvp::link

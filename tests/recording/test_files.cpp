@@ -94,10 +94,37 @@ TEST(Csv, TableToleratesCrlfSpacesAndBlankLines) {
   EXPECT_EQ(moved.cell(0, 0), "1");
 }
 
+TEST(Frames, OptionalUtcColumnRoundTrips) {
+  TempDir d;
+  std::vector<FrameRow> rows;
+  for (int i = 0; i < 5; ++i)
+    rows.push_back({i, 1'000'000'000 + i * 33'333'333LL,
+                    i == 1 ? std::nullopt : std::optional<std::int64_t>(1'717'236'000'000'000'000 + i * 33'333'333LL)});
+  write_frames_csv(d.file("u.csv"), rows);
+  const auto back = read_frames_csv(d.file("u.csv"));
+  ASSERT_EQ(back.size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(back[i].utc_ns, rows[i].utc_ns) << i;
+  // Without any UTC the file keeps the two conventional columns.
+  for (auto& r : rows) r.utc_ns.reset();
+  write_frames_csv(d.file("n.csv"), rows);
+  std::ifstream in(d.file("n.csv"));
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "index,t_ns");
+  // A UTC before 1970 is an error naming the file and column.
+  std::ofstream(d.file("bad.csv")) << "index,t_ns,utc_ns\n0,100,-5\n";
+  try {
+    read_frames_csv(d.file("bad.csv"));
+    FAIL() << "expected an error";
+  } catch (const CsvError& e) {
+    EXPECT_NE(std::string(e.what()).find("utc_ns"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Frames, RoundTripIsByteIdentical) {
   TempDir d;
   std::vector<FrameRow> rows;
-  for (int i = 0; i < 50; ++i) rows.push_back({i, 1'000'000'000 + i * 33'333'333LL + (i % 3)});
+  for (int i = 0; i < 50; ++i) rows.push_back({i, 1'000'000'000 + i * 33'333'333LL + (i % 3), std::nullopt});
   write_frames_csv(d.file("a.csv"), rows);
   const auto back = read_frames_csv(d.file("a.csv"));
   ASSERT_EQ(back.size(), rows.size());

@@ -34,6 +34,7 @@
 #include "annotate.hpp"
 #include "report.hpp"
 #include "tvp/config/config.hpp"
+#include "tvp/link/utc_time.hpp"
 #include "tvp/output/fix_outputs.hpp"
 #include "tvp/pipeline/evaluation.hpp"
 #include "tvp/pipeline/pipeline.hpp"
@@ -84,7 +85,7 @@ std::vector<tvp::recording::FrameRow> frames_from_video_rate(const std::string& 
   if (!tel.attitude.empty()) t0 = tel.attitude.front().t_ns;
   std::vector<tvp::recording::FrameRow> rows;
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(count); ++i) {
-    rows.push_back({i, t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1e9 / fps))});
+    rows.push_back({i, t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1e9 / fps)), std::nullopt});
   }
   return rows;
 }
@@ -130,15 +131,10 @@ Inputs open_inputs(const Options& o) {
   return in;
 }
 
-/// The next frame and its time; false at the end. Throws when the video and the frame
-/// times disagree (truncated video, extra frames).
-bool next_frame(Inputs& in, cv::Mat& grey, std::int64_t& t_ns) {
-  if (in.reader) {
-    tvp::recording::FrameRow row;
-    if (!in.reader->next(grey, row)) return false;
-    t_ns = row.t_ns;
-    return true;
-  }
+/// The next frame and its frames.csv row (time, UTC if recorded); false at the end. Throws
+/// when the video and the frame times disagree (truncated video, extra frames).
+bool next_frame(Inputs& in, cv::Mat& grey, tvp::recording::FrameRow& row) {
+  if (in.reader) return in.reader->next(grey, row);
   const std::size_t i = static_cast<std::size_t>(in.source->frames_read());
   const bool got = in.source->read(grey);
   if (i >= in.frames.size()) {
@@ -149,7 +145,7 @@ bool next_frame(Inputs& in, cv::Mat& grey, std::int64_t& t_ns) {
     throw std::runtime_error(in.video + ": truncated: " + std::to_string(i) + " frames decoded, " +
                              std::to_string(in.frames.size()) + " frame times listed");
   }
-  t_ns = in.frames[i].t_ns;
+  row = in.frames[i];
   return true;
 }
 
@@ -300,10 +296,13 @@ int run(const Options& o) {
   StagedOutputs out(in.out_dir);
   tvp::recording::FixesCsvWriter fixes_csv(out.staged("fixes.csv"));
 
-  // The bytes the daemon would send to the flight controller ([outputs]). A replay has no
-  // FC clock or local position: NMEA time fields are empty (marked invalid) as in the
-  // daemon before SYSTEM_TIME arrives, and PX4-mode LANDING_TARGET is not sent.
+  // The bytes the daemon would send to the flight controller ([outputs]). Their UTC comes
+  // from the recording (frames.csv utc_ns, what the recorder stamped its outputs with) or,
+  // for frames without one, the fixed fallback (link::kFallbackUtcUnixNs + t_ns): the same
+  // input always gives the same bytes. A replay has no FC local position: PX4-mode
+  // LANDING_TARGET is not sent.
   tvp::output::FixOutputs fc_outputs(cfg.outputs, tvp::config::to_origin(cfg));
+  tvp::link::UtcTimeline utc(cfg.outputs.utc);
   std::optional<FileSink> nmea_sink, mavlink_sink;
   if (cfg.outputs.nmea) nmea_sink.emplace(out.staged("nmea.txt"));
   if (cfg.outputs.mavlink) mavlink_sink.emplace(out.staged("mavlink.bin"));
@@ -326,9 +325,12 @@ int run(const Options& o) {
   cv::Mat grey;
   const auto start = std::chrono::steady_clock::now();
   std::int64_t t = 0;
+  tvp::recording::FrameRow row;
   for (std::size_t i = 0;; ++i) {
     const auto d0 = std::chrono::steady_clock::now();
-    if (!next_frame(in, grey, t)) break;
+    if (!next_frame(in, grey, row)) break;
+    t = row.t_ns;
+    if (row.utc_ns) utc.offer(tvp::link::UtcSource::recording, *row.utc_ns, t);
     const auto d1 = std::chrono::steady_clock::now();
     if (i == 0 && (grey.cols != pipe.camera().width_px() || grey.rows != pipe.camera().height_px())) {
       throw std::runtime_error(in.video + ": frames are " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
@@ -348,7 +350,7 @@ int run(const Options& o) {
     fixes_csv.write(r.fix);
     fixes.push_back(r.fix);
     const tvp::AttitudeSample att_at_fix{t, r.attitude.roll_rad, r.attitude.pitch_rad, r.attitude.yaw_rad};
-    fc_outputs.on_fix(r.fix, att_at_fix, std::nullopt, std::nullopt, nmea_sink ? &*nmea_sink : nullptr,
+    fc_outputs.on_fix(r.fix, att_at_fix, utc.utc_ns(t), std::nullopt, nmea_sink ? &*nmea_sink : nullptr,
                       mavlink_sink ? &*mavlink_sink : nullptr);
     tvp::replay::FrameFacts f;
     f.detected = r.detection->found;

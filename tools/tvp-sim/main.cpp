@@ -3,13 +3,20 @@
 //
 //   tvp-sim --scenario landing --out DIR [--config FILE] [--width 1280 --height 720]
 //           [--fps 30] [--duration-s N] [--seed N] [--noise-model paper|none] [--height-m 220]
+//           [--utc-start 2024-06-01T10:00:00Z | --no-utc]
+//
+// frames.csv carries each frame's UTC (column utc_ns) from a fixed simulated date, so that
+// a replay of a rendered flight is stamped like a real recording, deterministically.
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -59,7 +66,34 @@ struct Args {
   bool no_distractors = false;
   bool shadow_on_target = false;
   int max_supersample = 8;
+  /// UTC of the first frame; the fixed default keeps renders (and their replays) identical.
+  std::string utc_start = "2024-06-01T10:00:00Z";
+  bool no_utc = false;
 };
+
+/// "YYYY-MM-DDThh:mm:ss[.fff]Z" → Unix time, ns.
+std::int64_t parse_utc(const std::string& text) {
+  int y = 0, mo = 0, d = 0, h = 0, mi = 0, sec = 0, used = 0;
+  const bool ok = std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d%n", &y, &mo, &d, &h, &mi, &sec, &used) == 6;
+  std::int64_t frac_ns = 0;
+  std::size_t i = ok ? static_cast<std::size_t>(used) : 0;
+  if (ok && i < text.size() && text[i] == '.') {
+    std::int64_t scale = 100'000'000;
+    for (++i; i < text.size() && std::isdigit(static_cast<unsigned char>(text[i])) && scale > 0; ++i, scale /= 10)
+      frac_ns += (text[i] - '0') * scale;
+  }
+  if (!ok || i + 1 != text.size() || text[i] != 'Z' || y < 1970 || mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 ||
+      mi > 59 || sec > 60)
+    throw std::runtime_error("--utc-start " + text + ": expected YYYY-MM-DDThh:mm:ss[.fff]Z (UTC)");
+  std::tm tm{};
+  tm.tm_year = y - 1900;
+  tm.tm_mon = mo - 1;
+  tm.tm_mday = d;
+  tm.tm_hour = h;
+  tm.tm_min = mi;
+  tm.tm_sec = sec;
+  return static_cast<std::int64_t>(::timegm(&tm)) * 1'000'000'000 + frac_ns;
+}
 
 std::string number(double v, int decimals = 9) {
   std::string s;
@@ -208,7 +242,8 @@ int run(const Args& a) {
     format = recording::VideoFormat::ffv1_mkv;
   else if (a.format != "auto" && a.format != "png")
     throw std::runtime_error("--format " + a.format + ": expected auto, mkv or png");
-  recording::RecordingWriter writer(a.out, {format, camera.width_px(), camera.height_px(), a.fps});
+  const std::int64_t utc0_ns = a.no_utc ? 0 : parse_utc(a.utc_start);
+  recording::RecordingWriter writer(a.out, {format, camera.width_px(), camera.height_px(), a.fps, !a.no_utc});
 
   std::vector<recording::TruthRow> truth;
   truth.reserve(t_ns.size());
@@ -228,7 +263,11 @@ int run(const Args& a) {
     fp.gain = gain.gain(ts);
     fp.noise_seed = sim::Rng::derive(a.seed, 1000 + i);
     renderer.render(fp, frame);
-    writer.write_frame(frame, t_ns[i]);
+    if (a.no_utc) {
+      writer.write_frame(frame, t_ns[i]);
+    } else {
+      writer.write_frame(frame, t_ns[i], utc0_ns + (t_ns[i] - t_ns.front()));
+    }
     truth.push_back(sim::truth_row(t_ns[i], fp.pose, camera, mount, local, renderer.scene().target));
     render_ms.push_back(renderer.stats().render_ms);
     sensor_ms += renderer.stats().sensor_ms;
@@ -301,6 +340,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-gain-changes", a.no_gain_changes, "keep exposure and gain constant");
   app.add_flag("--no-distractors", a.no_distractors, "plain ground: no lines, rectangles, helipad, tree shadows");
   app.add_flag("--shadow-on-target", a.shadow_on_target, "a mast's shadow across part of the target");
+  app.add_option("--utc-start", a.utc_start, "UTC of the first frame (frames.csv utc_ns), YYYY-MM-DDThh:mm:ss[.fff]Z")
+      ->capture_default_str();
+  app.add_flag("--no-utc", a.no_utc, "no utc_ns column (a recorder without a clock: replays use the fallback time)");
   CLI11_PARSE(app, argc, argv);
   try {
     return run(a);

@@ -5,9 +5,12 @@
 // own parser and sequence state (no per-file static channel state is used).
 //
 // Time stamps we send (GPS_INPUT.time_usec, VISION_POSITION_ESTIMATE.usec,
-// LANDING_TARGET.time_usec) are the fix's exposure time on OUR CLOCK_MONOTONIC, in µs:
-// PX4 maps them with its own TIMESYNC estimate (so we answer its TIMESYNC requests), and
-// ArduPilot's jitter correction maps them onto its clock from arrival times.
+// LANDING_TARGET.time_usec) are the fix's exposure time on OUR CLOCK_MONOTONIC, in µs (the
+// MAVLink definition allows "time since system boot"). ArduPilot never reads
+// GPS_INPUT.time_usec (AP_GPS_MAV::handle_msg): it time-aligns a GPS_INPUT with its
+// time_week/time_week_ms, which we fill with the exposure time in GPS time (UTC + leap
+// seconds) from the UTC time line (utc_time.hpp). We answer PX4's TIMESYNC requests so that
+// PX4 can map our monotonic stamps.
 
 #include <array>
 #include <cstddef>
@@ -74,12 +77,23 @@ struct MavlinkConfig {
 /// Throws std::invalid_argument naming the key (outputs.mavlink.<key>).
 void validate(const MavlinkConfig& config);
 
+/// The messages we send, for the line budget (bytes × rate against the baud rate).
+enum class OutMessage : std::uint8_t {
+  heartbeat, gps_input, vision_position_estimate, set_gps_global_origin, landing_target, timesync,
+  command_long,
+};
+/// Longest MAVLink 2 frame of that message as our encoder writes it (unsigned): the
+/// generated definition's payload length plus header and CRC, bytes.
+std::size_t max_frame_bytes(OutMessage message) noexcept;
+
 /// FC streams we ask for with MAV_CMD_SET_MESSAGE_INTERVAL.
 enum class FcStream : std::uint8_t {
   attitude, attitude_quaternion, global_position_int, altitude, vfr_hud, scaled_pressure,
   system_time, local_position_ned,
 };
 std::uint32_t message_id(FcStream stream) noexcept;
+/// Longest MAVLink 2 frame of that stream's message, bytes (for the FC → us direction).
+std::size_t max_frame_bytes(FcStream stream) noexcept;
 
 /// Not thread-safe (it owns the outgoing sequence number): use it from one thread, or one
 /// encoder per thread (the FC then sees two sequence streams, which is harmless).
@@ -96,9 +110,11 @@ class MavlinkEncoder {
   /// MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, state ACTIVE (or STANDBY when !active).
   std::size_t heartbeat(bool active, std::span<std::uint8_t> out);
 
-  /// GPS_INPUT. Invalid fix → fix_type NO_FIX with position fields ignored. utc_ns (from
-  /// UtcClock) fills GPS week/ms; nullopt leaves them 0. yaw: cdeg, 36000 = north, 0 = none.
-  std::size_t gps_input(const Fix& fix, std::optional<std::int64_t> utc_ns, std::span<std::uint8_t> out);
+  /// GPS_INPUT. Invalid fix → fix_type NO_FIX (1) with altitude, DOPs and accuracies flagged
+  /// ignored. utc_ns: UTC of the exposure time (UtcTimeline); GPS week and time of week are
+  /// utc + gps_leap_seconds since 1980-01-06, always filled (ArduPilot time-aligns only
+  /// when time_week > 0). yaw: cdeg, 36000 = north, 0 = none.
+  std::size_t gps_input(const Fix& fix, std::int64_t utc_ns, std::span<std::uint8_t> out);
 
   /// VISION_POSITION_ESTIMATE with x/y/z = Fix::uav_ned_m, i.e. in a local NED frame whose
   /// origin is the target; send set_gps_global_origin(target survey point) once so the FC's

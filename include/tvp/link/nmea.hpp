@@ -3,8 +3,22 @@
 // is sent back "as an emulated GPS signal"), and a strict NMEA sentence reader (used by the
 // tests and the fuzzer; also usable to inspect a real receiver's output).
 //
-// Per epoch: GGA, RMC, VTG, GSA, GST, HDT (each selectable), GGA and RMC back-to-back first
-// because ArduPilot's NMEA driver requires both within 150 ms. No heap allocation per epoch.
+// One epoch per call, in this order (each sentence selectable):
+//   ZDA, GST, HDT, GSA, VTG, GGA, RMC
+// The order follows from what the FC firmware does with it (src/link/README.md, "What each
+// flight controller uses"):
+//  * PX4 (GPSDriverNMEA::handleMessage) publishes a report as soon as it holds a position
+//    (GGA/RMC with a UTC time of day later than the last one) and a velocity (RMC, or VTG
+//    at any time), with whatever heading (HDT), eph/epv (GST), VDOP (GSA) and UTC date
+//    (ZDA/RMC) it has parsed by then; GPS::publish() then clears the heading. So everything
+//    that belongs to the epoch comes first, VTG arms the velocity, and GGA, which sets the
+//    fix type, position and altitude, completes the report. RMC comes after it.
+//  * ArduPilot (AP_GPS_NMEA::_have_new_message) declares a fix when GGA, RMC and (once it
+//    has seen one) VTG all arrived within 150 ms, i.e. at this epoch's RMC, and drops the
+//    GPS yaw if the last HDT is more than 300 ms older: HDT first keeps it fresh.
+// Every epoch carries a UTC time of day and date (never empty, strictly increasing at the
+// printed 10 ms resolution) and, whenever it carries a speed, a course.
+// No heap allocation per epoch.
 
 #include <array>
 #include <cstddef>
@@ -22,7 +36,10 @@ namespace tvp::link {
 struct NmeaConfig {
   std::string talker = "GP";  ///< "GP" (GPS) or "GN" (multi-constellation); any two letters A–Z
   double rate_hz = 5.0;       ///< epochs per second, 1–20 (applied by the caller with RateGate)
-  bool gga = true, rmc = true, vtg = true, gsa = true, gst = true, hdt = true;
+  /// GGA and RMC are required (validate()): both FCs need them for a fix. ZDA gives PX4 the
+  /// date and time before the report is published (without it PX4's report carries the
+  /// previous epoch's RMC time); ArduPilot ignores ZDA, GSA and GST.
+  bool gga = true, rmc = true, vtg = true, gsa = true, gst = true, hdt = true, zda = true;
   /// Satellites reported in GGA. We use none; FCs gate on the count (ArduPilot's EKF wants ≥ 6).
   int satellites = 12;
   /// GGA fix quality for a valid fix: 1 = GPS, 2 = DGPS, 4 = RTK fixed, 5 = RTK float.
@@ -39,6 +56,12 @@ struct NmeaConfig {
 /// Throws std::invalid_argument naming the offending key (outputs.nmea.<key>).
 void validate(const NmeaConfig& config);
 
+/// What an epoch can print at most (the encoder's field widths). A fix outside these is not
+/// a tethered UAV's fix and is sent as "no fix"; a ground speed outside them is "unknown".
+inline constexpr double kNmeaMaxAbsAltitudeM = 99'999.0;  ///< GGA altitude (MSL), ≤ 10 characters
+inline constexpr double kNmeaMaxSigmaM = 9'999.0;         ///< GST σ, ≤ 8 characters
+inline constexpr double kNmeaMaxSpeedKnots = 999.0;       ///< RMC/VTG speed (514 m/s), ≤ 7 characters
+
 /// Degrees → NMEA "ddmm.mmmmmm" / "dddmm.mmmmmm" (6 decimals of minutes = 1.9 mm) and
 /// hemisphere; rounding is done on integer micro-minutes so 59.9999996' never prints as 60'.
 /// Returns the number of characters written (≤ 15) into out.
@@ -48,22 +71,39 @@ std::uint8_t nmea_checksum(std::string_view body) noexcept;
 
 class NmeaEncoder {
  public:
-  static constexpr std::size_t kMaxEpochBytes = 640;  ///< 6 sentences × ≤ 100 chars
+  static constexpr std::size_t kMaxEpochBytes = 640;  ///< 7 sentences × ≤ 82 characters, with room
 
   explicit NmeaEncoder(NmeaConfig config);
 
-  /// One epoch of sentences for `fix`. utc_ns: UTC (Unix epoch, ns) of the fix's exposure
-  /// time, from the FC's SYSTEM_TIME (UtcClock); nullopt → time/date fields left empty
-  /// (marked invalid). The view stays valid until the next call.
-  std::string_view encode(const Fix& fix, std::optional<std::int64_t> utc_ns);
+  /// One epoch for `fix`. utc_ns: UTC (Unix time, ns) of the fix's exposure time, from the
+  /// time line (UtcTimeline); always printed. Should it not be later than the previous
+  /// epoch's at the printed 10 ms resolution, 10 ms after that one is printed instead (and
+  /// counted): PX4 drops a position whose time is not later. The view stays valid until
+  /// the next call.
+  std::string_view encode(const Fix& fix, std::int64_t utc_ns);
 
   [[nodiscard]] const NmeaConfig& config() const noexcept { return config_; }
+
+  struct Counters {
+    std::uint64_t epochs = 0;
+    std::uint64_t time_clamped = 0;  ///< epochs whose time was moved forward to stay increasing
+  };
+  [[nodiscard]] const Counters& counters() const noexcept { return counters_; }
+
+  /// The longest epoch this configuration can produce, bytes: computed by encoding fixes
+  /// whose every field has its widest printable value (the widths are bounded above).
+  static std::size_t worst_case_epoch_bytes(const NmeaConfig& config);
+  /// The longest run of bytes ArduPilot must receive within 150 ms: from the end of the
+  /// first of VTG/GGA/RMC in an epoch to the end of its RMC (AP_GPS_NMEA::_have_new_message).
+  static std::size_t worst_case_fix_window_bytes(const NmeaConfig& config);
 
  private:
   NmeaConfig config_;
   VelocityEstimator velocity_;
   std::array<char, kMaxEpochBytes> buf_{};
   std::size_t len_ = 0;
+  std::int64_t last_cs_ = -1;  ///< centiseconds since 1970 of the previous epoch
+  Counters counters_;
 };
 
 /// One checksum-verified sentence. fields[0] is the address ("GPGGA"); at most kMaxFields.

@@ -80,22 +80,4 @@ class TimeSync {
   int resets_ = 0;
 };
 
-/// UTC from the FC's SYSTEM_TIME (which carries Unix time and its boot time): keeps
-/// utc − mono so that any monotonic time can be labelled with UTC for NMEA/GPS time.
-class UtcClock {
- public:
-  /// unix_ns: FC's Unix time; mono_ns: the same instant on our clock (mapped with TimeSync).
-  void update(std::int64_t unix_ns, std::int64_t mono_ns) noexcept {
-    utc_minus_mono_ns_ = unix_ns - mono_ns;
-  }
-  [[nodiscard]] std::optional<std::int64_t> utc_ns(std::int64_t mono_ns) const noexcept {
-    if (!utc_minus_mono_ns_) return std::nullopt;
-    return mono_ns + *utc_minus_mono_ns_;
-  }
-  void invalidate() noexcept { utc_minus_mono_ns_.reset(); }
-
- private:
-  std::optional<std::int64_t> utc_minus_mono_ns_;
-};
-
 }  // namespace tvp::link

@@ -20,14 +20,20 @@
 
 namespace tvp::recording {
 
-// ---------------------------------------------------------------- frames.csv: index,t_ns
+// ------------------------------------------------------- frames.csv: index,t_ns[,utc_ns]
 struct FrameRow {
   std::int64_t index = 0;  ///< 0, 1, 2, … in video order
   std::int64_t t_ns = 0;   ///< exposure midpoint, CLOCK_MONOTONIC
+  /// Optional column utc_ns: the same instant in UTC (Unix time, ns) as the recorder knew
+  /// it (the time stamped on what was sent to the flight controller). An empty cell or no
+  /// column: not known. tvp-replay stamps the outputs with it (link::UtcSource::recording).
+  std::optional<std::int64_t> utc_ns;
 };
-/// Indices must be 0, 1, 2, … (the video order) and t_ns strictly increasing.
+/// Indices must be 0, 1, 2, … (the video order) and t_ns strictly increasing; utc_ns, where
+/// present, after 1970.
 std::vector<FrameRow> read_frames_csv(const std::string& path);
 std::vector<FrameRow> parse_frames_csv(const CsvTable& table);
+/// Writes the utc_ns column only when some row has one.
 void write_frames_csv(const std::string& path, const std::vector<FrameRow>& rows);
 
 // ------------------------------------ telemetry.csv: t_ns,roll_deg,pitch_deg,yaw_deg,baro_alt_m

@@ -73,6 +73,8 @@ struct RecordingWriterOptions {
   int width_px = 0;
   int height_px = 0;
   double fps = 30.0;  ///< container metadata only; the true times are in frames.csv
+  /// frames.csv gets the utc_ns column (each frame's UTC as the recorder knew it).
+  bool utc_column = false;
 };
 
 /// Writes a recording directory: frames + frames.csv as they come, telemetry.csv through
@@ -82,7 +84,8 @@ class RecordingWriter {
  public:
   RecordingWriter(const std::string& dir, const RecordingWriterOptions& options);
   /// Throws CsvError when t_ns does not increase or the frame has the wrong size/type.
-  void write_frame(const cv::Mat& grey, std::int64_t t_ns);
+  /// utc_ns goes into the utc_ns column (empty cell when nullopt; ignored without the column).
+  void write_frame(const cv::Mat& grey, std::int64_t t_ns, std::optional<std::int64_t> utc_ns = std::nullopt);
   TelemetryCsvWriter& telemetry() noexcept { return telemetry_; }
   void write_config(const std::string& toml_text);
   int frames_written() const noexcept { return static_cast<int>(index_); }
@@ -96,6 +99,7 @@ class RecordingWriter {
   TelemetryCsvWriter telemetry_;
   std::int64_t index_ = 0;
   std::int64_t last_t_ns_ = 0;
+  bool utc_column_ = false;
 };
 
 }  // namespace tvp::recording
