@@ -4,7 +4,7 @@
 if(TARGET tvp-sim AND TARGET tvp-replay)
   tvp_add_test(test_replay_e2e
     SOURCES test_replay_e2e.cpp
-    DEPS tvp::recording tvp::link nlohmann_json::nlohmann_json
+    DEPS tvp::recording tvp::link tvp::config tvp_test_fc_oracles nlohmann_json::nlohmann_json
     LABELS e2e)
   target_compile_definitions(test_replay_e2e PRIVATE
     TVP_SIM_EXE="$<TARGET_FILE:tvp-sim>"

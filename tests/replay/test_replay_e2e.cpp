@@ -22,8 +22,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "fc_stream_checks.hpp"
+#include "tvp/config/config.hpp"
 #include "tvp/link/mavlink.hpp"
 #include "tvp/link/nmea.hpp"
+#include "tvp/link/utc_time.hpp"
 #include "tvp/recording/files.hpp"
 #include "tvp/recording/frames.hpp"
 
@@ -87,6 +90,33 @@ json replay(const fs::path& rec, const std::string& out_name, const std::string&
 }
 
 double hrms(const json& s) { return s.at("reference").at("horizontal_m").at("rms").get<double>(); }
+
+std::vector<std::uint8_t> bytes_of(const fs::path& p) {
+  const std::string s = slurp(p);
+  return {s.begin(), s.end()};
+}
+
+/// The FC streams of a replay through the firmware oracles (tests/link/fc_stream_checks.hpp),
+/// each fix stamped with its frame's recorded UTC (frames.csv utc_ns, constant offset).
+tvp::test::FcStreamSummary check_replay_streams(const fs::path& rec, const fs::path& out) {
+  const auto fixes = tvp::recording::read_fixes_csv((out / "fixes.csv").string());
+  const auto frames = tvp::recording::read_frames_csv((rec / "frames.csv").string());
+  std::vector<std::int64_t> utc;
+  for (const auto& f : frames) {
+    EXPECT_TRUE(f.utc_ns.has_value()) << "tvp-sim writes utc_ns";
+    utc.push_back(f.utc_ns.value_or(0));
+  }
+  const tvp::config::Config cfg = tvp::config::load_file((rec / "config.toml").string());
+  const auto sum = tvp::test::check_fc_streams(slurp(out / "nmea.txt"), bytes_of(out / "mavlink.bin"), fixes, utc,
+                                               cfg.outputs);
+  std::printf("FC oracles on %s: %zu epochs; PX4 %zu reports (%zu fix_type 3, %zu fix_type 0, %zu with heading; "
+              "worst |dlat| %.1e deg |dlon| %.1e deg |dalt| %.4f m); ArduPilot NMEA %zu fixes (%zu 3D, %zu NO_FIX, %zu "
+              "with heading); GPS_INPUT %zu (%zu time-aligned)\n",
+              out.filename().c_str(), sum.epochs, sum.px4_reports, sum.px4_valid, sum.px4_invalid, sum.px4_heading,
+              sum.px4_worst_dlat_deg, sum.px4_worst_dlon_deg, sum.px4_worst_dalt_m, sum.ap_fixes, sum.ap_valid,
+              sum.ap_invalid, sum.ap_heading, sum.gps_inputs, sum.gps_inputs_aligned);
+  return sum;
+}
 
 TEST(ReplayE2E, Hover220ExactTelemetry) {
   // The paper's camera (1920×1080, 70°); 1 s of hover keeps the render under ~30 s.
@@ -219,6 +249,116 @@ TEST(ReplayE2E, TargetLeavesTheImage) {
   EXPECT_EQ(reader.stats().garbage_bytes, 0u);
   EXPECT_NEAR(mav.heartbeats, 1.0 * duration_s, 1.0);
   EXPECT_NEAR(mav.gps_inputs, 5.0 * duration_s, 2.0);
+
+  // What PX4 and ArduPilot make of them: every epoch accepted, invalid ones as no fix.
+  const auto sum = check_replay_streams(rec, kDir / "leave.out");
+  EXPECT_GT(sum.px4_valid, 20u);
+  EXPECT_GT(sum.px4_invalid, 5u);
+  EXPECT_EQ(sum.ap_valid, sum.px4_valid);
+  EXPECT_EQ(sum.ap_invalid, sum.px4_invalid);
+}
+
+TEST(ReplayE2E, LandingStreamsAreAcceptedWithEveryEpochsHeading) {
+  // The landing flight of Landing60To0p3 (same render): every fix valid, heading measured.
+  const fs::path rec = render("landing", "--scenario landing --start-height-m 60 --end-height-m 0.3 --width 640 "
+                                         "--height 360 --duration-s 6 --max-supersample 3 --seed 14");
+  const fs::path out = kDir / "landing.fc";
+  fs::remove_all(out);
+  ASSERT_EQ(run(kReplay + " '" + rec.string() + "' --quiet --set smoothing.step_v_m=2.0 --out '" + out.string() + "'",
+                kDir / "landing.fc.log"),
+            0)
+      << slurp(kDir / "landing.fc.log");
+  const auto sum = check_replay_streams(rec, out);
+  EXPECT_NEAR(static_cast<double>(sum.epochs), 30.0, 1.0);  // 5 Hz for 6 s
+  EXPECT_GE(sum.px4_heading, sum.px4_valid - 1);
+  EXPECT_EQ(sum.ap_heading, sum.px4_heading);
+}
+
+// frames.csv of `rec` rewritten: utc_ns per row from f(index, t_ns, recorded utc_ns) (nullopt
+// = empty cell).
+template <typename F>
+fs::path with_utc(const fs::path& rec, const std::string& name, F&& f) {
+  const fs::path dst = kDir / name;
+  fs::remove_all(dst);
+  fs::copy(rec, dst, fs::copy_options::recursive);
+  auto rows = tvp::recording::read_frames_csv((rec / "frames.csv").string());
+  for (auto& r : rows) r.utc_ns = f(r.index, r.t_ns, r.utc_ns.value_or(0));
+  fs::remove(dst / "frames.csv");
+  tvp::recording::write_frames_csv((dst / "frames.csv").string(), rows);
+  return dst;
+}
+
+struct Stamps {
+  std::vector<double> px4_time_of_day;
+  std::vector<std::uint64_t> px4_utc_us;
+  std::vector<std::pair<std::uint16_t, std::uint32_t>> gps_week_ms;
+  std::size_t epochs = 0, dropped = 0;
+};
+Stamps stamps_of(const fs::path& out) {
+  Stamps st;
+  const std::string nmea = slurp(out / "nmea.txt");
+  for (std::size_t p = nmea.find("GGA,"); p != std::string::npos; p = nmea.find("GGA,", p + 1)) ++st.epochs;
+  tvp::test::Px4NmeaOracle px4;
+  px4.feed(nmea);
+  st.dropped = px4.stats().positions_dropped;
+  for (const auto& r : px4.reports()) {
+    st.px4_time_of_day.push_back(r.utc_time_of_day);
+    st.px4_utc_us.push_back(r.time_utc_usec);
+  }
+  tvp::test::ArduPilotGpsInputOracle gi;
+  gi.feed(bytes_of(out / "mavlink.bin"));
+  for (const auto& g : gi.messages()) st.gps_week_ms.emplace_back(g.time_week, g.time_week_ms);
+  return st;
+}
+
+TEST(ReplayE2E, TimeComesFromTheRecordingOrTheFallbackAndNeverGoesBack) {
+  const fs::path good = render("small", "--scenario hover --height-m 20 --width 320 --height 180 --duration-s 1 --seed 18");
+  const auto frames = tvp::recording::read_frames_csv((good / "frames.csv").string());
+  ASSERT_EQ(frames.size(), 30u);
+  auto replay_quiet = [&](const fs::path& rec, const std::string& name) {
+    const fs::path out = kDir / name;
+    fs::remove_all(out);
+    EXPECT_EQ(run(kReplay + " '" + rec.string() + "' --quiet --out '" + out.string() + "'", kDir / (name + ".log")), 0)
+        << slurp(kDir / (name + ".log"));
+    return stamps_of(out);
+  };
+  auto increasing = [](const Stamps& st) {
+    EXPECT_EQ(st.dropped, 0u);
+    EXPECT_EQ(st.px4_utc_us.size(), st.epochs) << "PX4 took every epoch";
+    for (std::size_t i = 1; i < st.px4_utc_us.size(); ++i) EXPECT_GT(st.px4_utc_us[i], st.px4_utc_us[i - 1]) << i;
+    for (std::size_t i = 1; i < st.gps_week_ms.size(); ++i) EXPECT_GT(st.gps_week_ms[i], st.gps_week_ms[i - 1]) << i;
+  };
+
+  // (a) The recording's UTC (tvp-sim: 2024-06-01T10:00:00Z at the first frame).
+  const Stamps a = replay_quiet(good, "utc_recorded.out");
+  increasing(a);
+  ASSERT_FALSE(a.px4_utc_us.empty());
+  EXPECT_EQ(a.px4_utc_us.front() / 1000, static_cast<std::uint64_t>(*frames.front().utc_ns / 1'000'000));
+  EXPECT_EQ(a.px4_utc_us.front() / 1000, 1'717'236'000'000ULL);
+
+  // (b) No utc_ns column: the fallback, 2020-01-01T00:00:00Z + CLOCK_MONOTONIC.
+  const fs::path none = with_utc(good, "utc_none", [](auto, auto, auto) { return std::optional<std::int64_t>(); });
+  EXPECT_EQ(slurp(none / "frames.csv").substr(0, 11), "index,t_ns\n");
+  const Stamps b = replay_quiet(none, "utc_none.out");
+  increasing(b);
+  ASSERT_FALSE(b.px4_utc_us.empty());
+  EXPECT_NEAR(static_cast<double>(b.px4_utc_us.front()) * 1e3,
+              static_cast<double>(tvp::link::kFallbackUtcUnixNs + frames.front().t_ns), 5e6);  // 10 ms print resolution
+
+  // (c) A recorder whose clock appeared after 10 frames (fallback → recording: a step forward)
+  // and was stepped back by 0.5 s at frame 20 (slewed, not followed back).
+  const fs::path switched = with_utc(good, "utc_switch", [](std::int64_t i, std::int64_t, std::int64_t u) {
+    return i < 10 ? std::optional<std::int64_t>() : std::optional<std::int64_t>(i < 20 ? u : u - 500'000'000);
+  });
+  const Stamps c = replay_quiet(switched, "utc_switch.out");
+  increasing(c);
+  ASSERT_GE(c.px4_utc_us.size(), 4u);
+  EXPECT_LT(c.px4_utc_us.front(), 1'600'000'000'000'000ULL) << "first epochs on the fallback (2020)";
+  EXPECT_GT(c.px4_utc_us.back(), 1'717'236'000'000'000ULL) << "then the recording's 2024 clock";
+  // Same input, same bytes.
+  (void)replay_quiet(switched, "utc_switch.again");
+  EXPECT_EQ(slurp(kDir / "utc_switch.out" / "nmea.txt"), slurp(kDir / "utc_switch.again" / "nmea.txt"));
+  EXPECT_EQ(slurp(kDir / "utc_switch.out" / "mavlink.bin"), slurp(kDir / "utc_switch.again" / "mavlink.bin"));
 }
 
 TEST(ReplayE2E, SixtySecondsWithoutTargetGiveNoValidFix) {
