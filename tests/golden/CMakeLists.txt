@@ -1,0 +1,14 @@
+# Golden byte streams (tests/golden/README.md): the committed recordings replayed by the real
+# tvp-replay must give the committed expected/ streams byte for byte. Re-bless after an
+# intended change with tools/bless-golden.sh.
+if(TARGET tvp-replay)
+  tvp_add_test(test_golden
+    SOURCES test_golden.cpp
+    DEPS tvp::recording tvp::config tvp_test_fc_oracles
+    LABELS golden)
+  target_compile_definitions(test_golden PRIVATE
+    TVP_REPLAY_EXE="$<TARGET_FILE:tvp-replay>"
+    TVP_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+    TVP_GOLDEN_OUT="${CMAKE_CURRENT_BINARY_DIR}/replays")
+  add_dependencies(test_golden tvp-replay)
+endif()
