@@ -67,8 +67,16 @@ int main(int argc, char** argv) {
     f.t_ns = k * 100'000'000;
     f.uav_ned_m = Eigen::Vector3d(0.1 * k, 0, -20);
     f.valid = k != 2;
-    const std::string_view e = enc.encode(f, k == 1 ? std::nullopt : std::optional<std::int64_t>(1'797'154'215'000'000'000));
+    const std::string_view e = enc.encode(f, 1'797'154'215'000'000'000 + k * 100'000'000LL);
     write(nmea_dir / ("epoch" + std::to_string(k)), 96, std::vector<std::uint8_t>(e.begin(), e.end()));
+  }
+  // Empty time and date fields, as other receivers (and tvp before issue 8) send them.
+  {
+    const std::string body = "GPGGA,,4723.864645,N,00832.735628,E,1,12,0.71,535.123,M,0.000,M,,";
+    char cs[8];
+    std::snprintf(cs, sizeof cs, "*%02X\r\n", tvp::link::nmea_checksum(body));
+    const std::string line = "$" + body + cs;
+    write(nmea_dir / "empty_time", 96, std::vector<std::uint8_t>(line.begin(), line.end()));
   }
   return 0;
 }
