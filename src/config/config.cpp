@@ -447,7 +447,7 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   // Combinations a flight controller would silently drop (src/link/README.md).
   if (!nc.gga) n.fail("gga", n.node("gga"), "must be true: PX4 takes the fix type only from GGA, ArduPilot needs GGA for a fix");
   if (!nc.rmc) n.fail("rmc", n.node("rmc"), "must be true: ArduPilot needs RMC for a fix and takes the date from it");
-  if (nc.hdt && nc.rate_hz < 4.0) {
+  if (nc.hdt && nc.rate_hz < link::kNmeaMinHdtRateHz) {
     // Point at hdt if the file sets it, else at rate_hz (hdt is on by default).
     const char* key = n.node("hdt") ? "hdt" : "rate_hz";
     n.fail(key, n.node(key),

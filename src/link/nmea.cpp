@@ -21,9 +21,6 @@ constexpr double kMinDop = 0.1;
 constexpr double kMaxDop = 99.99;
 constexpr std::int64_t kNsPerCs = 10'000'000;  // the printed time resolution, 10 ms
 constexpr std::int64_t kCsPerS = 100;
-// ArduPilot's NMEA driver prints no fix for rates where one lost HDT already drops the GPS
-// yaw: the epoch period plus the line time must stay below its 300 ms yaw timeout.
-constexpr double kMinHdtRateHz = 4.0;
 
 double rad_to_compass_deg(double rad) noexcept {
   double deg = std::fmod(rad * 180.0 / std::numbers::pi, 360.0);
@@ -165,7 +162,7 @@ void validate(const NmeaConfig& c) {
   if (!(c.rate_hz >= 1.0 && c.rate_hz <= 20.0)) fail("rate_hz", "must be 1–20 Hz, got " + std::to_string(c.rate_hz));
   if (!c.gga) fail("gga", "must be true: PX4 takes the fix type only from GGA and ArduPilot needs GGA for a fix");
   if (!c.rmc) fail("rmc", "must be true: ArduPilot needs RMC for a fix (and takes the date from it)");
-  if (c.hdt && c.rate_hz < kMinHdtRateHz)
+  if (c.hdt && c.rate_hz < kNmeaMinHdtRateHz)
     fail("hdt", "needs rate_hz >= 4 (got " + std::to_string(c.rate_hz) +
                     "): ArduPilot drops the GPS yaw when its last HDT is 300 ms older than a fix, so below 4 Hz "
                     "one lost HDT loses the heading; raise rate_hz or set hdt = false");

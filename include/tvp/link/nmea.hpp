@@ -56,6 +56,11 @@ struct NmeaConfig {
 /// Throws std::invalid_argument naming the offending key (outputs.nmea.<key>).
 void validate(const NmeaConfig& config);
 
+/// Lowest NMEA rate at which HDT is allowed, Hz: ArduPilot drops the GPS yaw when its last HDT
+/// is more than 300 ms older than a fix (AP_GPS_NMEA::_have_new_message), so below 4 Hz
+/// (an epoch period plus the line time above 300 ms) one lost HDT already loses the heading.
+inline constexpr double kNmeaMinHdtRateHz = 4.0;
+
 /// What an epoch can print at most (the encoder's field widths). A fix outside these is not
 /// a tethered UAV's fix and is sent as "no fix"; a ground speed outside them is "unknown".
 inline constexpr double kNmeaMaxAbsAltitudeM = 99'999.0;  ///< GGA altitude (MSL), ≤ 10 characters
