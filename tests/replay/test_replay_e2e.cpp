@@ -175,6 +175,12 @@ TEST(ReplayE2E, Landing60To0p3) {
   // Both targets were used (the big/small switch happened).
   EXPECT_GT(s["targets"]["big"].get<int>(), 0);
   EXPECT_GT(s["targets"]["small"].get<int>(), 0);
+
+  // The FC streams of this replay: every epoch accepted with its own heading by both FCs.
+  const auto fc = check_replay_streams(rec, kDir / "landing.out");
+  EXPECT_NEAR(static_cast<double>(fc.epochs), 30.0, 1.0);  // 5 Hz for 6 s
+  EXPECT_GE(fc.px4_heading + 1, fc.px4_valid);
+  EXPECT_EQ(fc.ap_heading, fc.px4_heading);
 }
 
 TEST(ReplayE2E, AttitudeLagInterpolationAtExposureTime) {
@@ -258,22 +264,6 @@ TEST(ReplayE2E, TargetLeavesTheImage) {
   EXPECT_EQ(sum.ap_invalid, sum.px4_invalid);
 }
 
-TEST(ReplayE2E, LandingStreamsAreAcceptedWithEveryEpochsHeading) {
-  // The landing flight of Landing60To0p3 (same render): every fix valid, heading measured.
-  const fs::path rec = render("landing", "--scenario landing --start-height-m 60 --end-height-m 0.3 --width 640 "
-                                         "--height 360 --duration-s 6 --max-supersample 3 --seed 14");
-  const fs::path out = kDir / "landing.fc";
-  fs::remove_all(out);
-  ASSERT_EQ(run(kReplay + " '" + rec.string() + "' --quiet --set smoothing.step_v_m=2.0 --out '" + out.string() + "'",
-                kDir / "landing.fc.log"),
-            0)
-      << slurp(kDir / "landing.fc.log");
-  const auto sum = check_replay_streams(rec, out);
-  EXPECT_NEAR(static_cast<double>(sum.epochs), 30.0, 1.0);  // 5 Hz for 6 s
-  EXPECT_GE(sum.px4_heading, sum.px4_valid - 1);
-  EXPECT_EQ(sum.ap_heading, sum.px4_heading);
-}
-
 // frames.csv of `rec` rewritten: utc_ns per row from f(index, t_ns, recorded utc_ns) (nullopt
 // = empty cell).
 template <typename F>
@@ -312,7 +302,8 @@ Stamps stamps_of(const fs::path& out) {
 }
 
 TEST(ReplayE2E, TimeComesFromTheRecordingOrTheFallbackAndNeverGoesBack) {
-  const fs::path good = render("small", "--scenario hover --height-m 20 --width 320 --height 180 --duration-s 1 --seed 18");
+  // Its own render (tests run in parallel: another test's render must not be rewritten under it).
+  const fs::path good = render("utc_small", "--scenario hover --height-m 20 --width 320 --height 180 --duration-s 1 --seed 18");
   const auto frames = tvp::recording::read_frames_csv((good / "frames.csv").string());
   ASSERT_EQ(frames.size(), 30u);
   auto replay_quiet = [&](const fs::path& rec, const std::string& name) {
