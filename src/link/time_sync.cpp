@@ -24,13 +24,21 @@ void TimeSync::reset() {
   ++resets_;
 }
 
-bool TimeSync::is_jump(std::int64_t sample_offset_ns, std::int64_t fc_ns) {
+bool TimeSync::is_jump(std::int64_t sample_offset_ns, std::int64_t fc_ns, bool one_way) {
   if (last_fc_ns_ && fc_ns < *last_fc_ns_ - kRebootStepBackNs) {
     last_fc_ns_ = fc_ns;
     return true;  // immediate: the FC rebooted
   }
   last_fc_ns_ = std::max(fc_ns, last_fc_ns_.value_or(fc_ns));
-  if (!offset_ns_ || std::llabs(sample_offset_ns - *offset_ns_) <= config_.reset_threshold_ns) {
+  // A one-way sample's offset is the true offset plus the message's latency, never less. A
+  // sample far LATER than the estimate only says the message was delayed — a reader that
+  // was descheduled for a while receives a whole burst of such — so for one-way samples
+  // only a deviation towards earlier than the estimate can be a clock jump. Round trips
+  // bound the offset from both sides and count either way.
+  const std::int64_t deviation = offset_ns_ ? sample_offset_ns - *offset_ns_ : 0;
+  const bool consistent = one_way ? deviation >= -config_.reset_threshold_ns
+                                  : std::llabs(deviation) <= config_.reset_threshold_ns;
+  if (!offset_ns_ || consistent) {
     jump_count_ = 0;
     return false;
   }
@@ -56,7 +64,7 @@ bool TimeSync::add_round_trip(std::int64_t ts1_mono_ns, std::int64_t fc_ns, std:
   if (rtt < 0 || rtt > config_.max_rtt_ns || fc_ns <= 0) return false;
   const std::int64_t offset = ts1_mono_ns + rtt / 2 - fc_ns;
   // A jumped sample is held back until the jump is confirmed, then the window restarts.
-  if (is_jump(offset, fc_ns)) {
+  if (is_jump(offset, fc_ns, false)) {
     reset();
   } else if (jump_count_ > 0) {
     return false;
@@ -72,7 +80,7 @@ void TimeSync::add_one_way(std::int64_t fc_ns, std::int64_t rx_mono_ns) {
   const std::int64_t offset = rx_mono_ns - fc_ns;
   // Against a round-trip estimate, a one-way sample is only a check for reboots: its
   // latency bias must not count as a jump, so compare against a generous threshold.
-  if (is_jump(offset, fc_ns)) {
+  if (is_jump(offset, fc_ns, true)) {
     reset();
   } else if (jump_count_ > 0) {
     return;

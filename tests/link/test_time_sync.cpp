@@ -89,5 +89,25 @@ TEST(TimeSync, SingleOutlierDoesNotResetButAClockStepDoes) {
   EXPECT_EQ(*sync.offset_ns(), fc.offset_ns);
 }
 
+TEST(TimeSync, ABurstOfDelayedMessagesAfterAStallIsLatencyNotAJump) {
+  // The reader was descheduled for 400 ms (a loaded board): the FC's messages of that time
+  // arrive together, all far later than the estimate. That is latency, not a clock jump,
+  // and must not reset the round-trip estimate onto a one-way bound 400 ms off.
+  const FcClock fc{10'000'000'000};
+  TimeSync sync;
+  std::int64_t t = 100'000'000'000;
+  for (int i = 0; i < 5; ++i, t += 100'000'000) sync.add_round_trip(t, fc.fc(t + 100'000), t + 200'000);
+  ASSERT_EQ(*sync.offset_ns(), fc.offset_ns);
+  const std::int64_t wake = t + 400'000'000;
+  for (int i = 0; i < 20; ++i) sync.add_one_way(fc.fc(t + i * 20'000'000), wake + i * 10'000);
+  EXPECT_EQ(sync.resets(), 0);
+  EXPECT_EQ(*sync.offset_ns(), fc.offset_ns);
+  // An FC clock that jumps EARLIER than any latency allows is still detected from one-way
+  // samples alone (e.g. while TIMESYNC replies are not coming through).
+  const std::int64_t stepped = fc.offset_ns - 2'000'000'000;
+  for (int i = 0; i < 3; ++i) sync.add_one_way(wake + 100'000'000 + i * 20'000'000 - stepped, wake + 100'000'000 + i * 20'000'000 + 1'000'000);
+  EXPECT_EQ(sync.resets(), 1);
+}
+
 }  // namespace
 }  // namespace tvp::link

@@ -64,7 +64,7 @@ class TimeSync {
   };
   void reset();
   void recompute();
-  bool is_jump(std::int64_t sample_offset_ns, std::int64_t fc_ns);
+  bool is_jump(std::int64_t sample_offset_ns, std::int64_t fc_ns, bool one_way);
 
   TimeSyncConfig config_;
   std::array<RoundTrip, kWindow> rt_{};
