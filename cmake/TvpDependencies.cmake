@@ -4,7 +4,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 
 # Debian ships GeographicLib's Find module, not a config package.
-list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
+# (In the sysroot when cross-compiling; CMAKE_SYSROOT is empty natively.)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SYSROOT}/usr/share/cmake/geographiclib)
 find_package(GeographicLib 2.1 REQUIRED)
 if(NOT TARGET GeographicLib::GeographicLib)
   add_library(GeographicLib::GeographicLib INTERFACE IMPORTED)

@@ -1,6 +1,16 @@
 # Tests mirror src/: tests/<stage>/ holds the tests of src/<stage>/.
 include(GoogleTest)
 
+# Tests that run one of our programs through the shell (std::system/popen) get its command
+# as "${TVP_RUN_PREFIX}$<TARGET_FILE:prog>": empty natively, the emulator when
+# cross-compiling (qemu-user does not follow execve into an aarch64 binary; the host shell
+# starts the emulator instead).
+set(TVP_RUN_PREFIX "")
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " TVP_RUN_PREFIX)
+  string(APPEND TVP_RUN_PREFIX " ")
+endif()
+
 # tvp_add_test(<name> SOURCES ... DEPS ...): one GoogleTest binary registered with CTest.
 function(tvp_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})

@@ -18,7 +18,9 @@ tvp_target_warnings(tvp_link_mavlink_peer)
 add_dependencies(tvp_link_mavlink_peer tvp_mavlink_python)
 add_test(NAME link_pymavlink_peer
   COMMAND ${TVP_MAVLINK_PYTHON_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/pymavlink_peer.py $<TARGET_FILE:tvp_link_mavlink_peer>)
-set_tests_properties(link_pymavlink_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS peer)
+# "host": the host's python starts our peer program itself (no emulator in between), so
+# the aarch64 test run (tools/ci-aarch64.sh) leaves it out.
+set_tests_properties(link_pymavlink_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "peer;host")
 
 if(TVP_BUILD_FUZZERS)
   add_subdirectory(fuzz)

@@ -7,8 +7,8 @@ if(TARGET tvp-sim AND TARGET tvp-replay)
     DEPS tvp::recording tvp::link nlohmann_json::nlohmann_json
     LABELS e2e)
   target_compile_definitions(test_replay_e2e PRIVATE
-    TVP_SIM_EXE="$<TARGET_FILE:tvp-sim>"
-    TVP_REPLAY_EXE="$<TARGET_FILE:tvp-replay>"
+    TVP_SIM_EXE="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-sim>"
+    TVP_REPLAY_EXE="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-replay>"
     TVP_E2E_DIR="${CMAKE_CURRENT_BINARY_DIR}/flights")
   add_dependencies(test_replay_e2e tvp-sim tvp-replay)
 endif()

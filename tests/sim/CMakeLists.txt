@@ -2,7 +2,7 @@ tvp_add_test(test_sim_renderer SOURCES test_renderer.cpp DEPS tvp::sim opencv_im
 tvp_add_test(test_sim_flight SOURCES test_flight.cpp DEPS tvp::sim)
 if(TARGET tvp-sim)
   tvp_add_test(test_sim_cli SOURCES test_cli.cpp DEPS tvp::recording tvp::config opencv_core)
-  target_compile_definitions(test_sim_cli PRIVATE TVP_SIM_EXE="$<TARGET_FILE:tvp-sim>")
+  target_compile_definitions(test_sim_cli PRIVATE TVP_SIM_EXE="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-sim>")
   add_dependencies(test_sim_cli tvp-sim)
 endif()
 if(TVP_BUILD_BENCHMARKS)
