@@ -24,6 +24,7 @@ include(TvpDependencies)
 add_subdirectory(src)
 add_subdirectory(tools)
 add_subdirectory(config)
+add_subdirectory(bench)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)
