@@ -14,6 +14,10 @@ option(TVP_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
 option(TVP_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+# The board's layout, and the .deb's: programs in /usr/bin, configuration in /etc/tvp.
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX /usr CACHE PATH "Install prefix (the .deb's: /usr)" FORCE)
+endif()
 include(GNUInstallDirs)
 include(CTest)
 include(TvpWarnings)
@@ -29,3 +33,5 @@ add_subdirectory(bench)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
+
+include(TvpPackaging)

@@ -2,6 +2,9 @@
 # Installs every Debian 12 package tvp needs to build, test and benchmark.
 # Idempotent: packages already present are left alone. Called by the README
 # commands and by .ci/run; run as root or with sudo available.
+#   tools/install-deps.sh           the native build, tests and benchmarks
+#   tools/install-deps.sh --cross   also the board (aarch64) build: cross compiler,
+#                                   qemu-user, mmdebstrap (tools/make-sysroot.sh), lintian
 set -euo pipefail
 
 packages=(
@@ -15,6 +18,9 @@ packages=(
   clang libclang-rt-14-dev
   valgrind
 )
+if [ "${1:-}" = "--cross" ]; then
+  packages+=(crossbuild-essential-arm64 qemu-user mmdebstrap lintian)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -50,7 +50,7 @@ packages=(
 )
 
 # Bump when the post-processing below changes, so cached sysroots are rebuilt.
-format=2
+format=3
 key=$(printf '%s\n' "$suite" "$arch" "$format" "${packages[@]}" | sha256sum | cut -c1-16)
 if [ "${1:-}" = "--print-key" ]; then
   echo "$key"
@@ -137,9 +137,9 @@ mmdebstrap --variant=extract --mode=chrootless --architectures=$arch \
 # data. `dpkg --root=<copy of the sysroot> -i tvp_*.deb` then checks our package's
 # dependencies against what the sysroot holds (tools/ci-aarch64.sh). The .deb files are
 # dropped afterwards.
-python3 - "$work/root" <<'EOF'
-import glob, os, subprocess, sys
-root = sys.argv[1]
+python3 - "$work/root" "$dir" <<'EOF'
+import glob, os, subprocess, sys, tarfile, io
+root, final = sys.argv[1], sys.argv[2]
 entries = []
 os.makedirs(os.path.join(root, "var/lib/dpkg/info"), exist_ok=True)
 for sub in ("updates", "triggers"):
@@ -152,9 +152,22 @@ for deb in sorted(glob.glob(os.path.join(root, "var/cache/apt/archives/*.deb")))
     tar = subprocess.run(["dpkg-deb", "--fsys-tarfile", deb], check=True, capture_output=True).stdout
     paths = subprocess.run(["tar", "-t"], input=tar, check=True, capture_output=True).stdout.decode()
     listing = sorted({"/" + p.lstrip("./").rstrip("/") for p in paths.splitlines()} - {"/"})
-    arch_qualified = "\nMulti-Arch: same" in "\n" + control
-    with open(os.path.join(root, "var/lib/dpkg/info", name + (":arm64" if arch_qualified else "") + ".list"), "w") as f:
+    # dpkg-shlibdeps (CPack, cross case) finds a library as <sysroot>/usr/lib/...; the
+    # sysroot-prefixed path of each shared library is listed too, so that dpkg-query
+    # --search maps it to its package. (Paths inside the sysroot are unaffected.)
+    listing += [final + p for p in listing if ".so" in os.path.basename(p)]
+    stem = name + (":arm64" if "\nMulti-Arch: same" in "\n" + control else "")
+    info = os.path.join(root, "var/lib/dpkg/info")
+    with open(os.path.join(info, stem + ".list"), "w") as f:
         f.write("/.\n" + "\n".join(listing) + "\n")
+    # shlibs and symbols: what dpkg-shlibdeps reads for the minimal versions.
+    ctrl = subprocess.run(["dpkg-deb", "--ctrl-tarfile", deb], check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(ctrl)) as t:
+        for member in t.getmembers():
+            base = os.path.basename(member.name)
+            if base in ("shlibs", "symbols") and member.isfile():
+                with open(os.path.join(info, stem + "." + base), "wb") as f:
+                    f.write(t.extractfile(member).read())
 if not entries:
     sys.exit("make-sysroot: mmdebstrap left no .deb files to register")
 with open(os.path.join(root, "var/lib/dpkg/status"), "w") as f:
