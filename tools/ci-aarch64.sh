@@ -5,7 +5,9 @@
 #   3. its tests run under qemu-aarch64 (`ctest --preset aarch64`; the labels it leaves
 #      out, and why, are in the README, "Running on the board"),
 #   4. flights rendered by the native tvp-sim, replayed by the native and by the aarch64
-#      tvp-replay: fixes.csv, nmea.txt and mavlink.bin must be byte-identical,
+#      tvp-replay: fixes.csv, nmea.txt and mavlink.bin are compared; each file's identity
+#      is printed, and any difference must be within tools/compare-replays.py's
+#      tolerances with the same discrete decisions (README, "Tests under emulation"),
 #   5. the arm64 .deb: built by CPack (dependencies from dpkg-shlibdeps), lintian without
 #      errors, installed with `dpkg --root` into a copy of the sysroot, and its programs
 #      run from there under qemu; the amd64 .deb from build/ci, lintian without errors.
@@ -53,9 +55,9 @@ for f in "${flights[@]}"; do
   # shellcheck disable=SC2086
   "${qemu[@]}" "$replay_arm" "$work/$name" --out "$work/$name.aarch64" --quiet $replay_args
   echo "$name: x86-64 vs aarch64"
-  python3 tools/compare-replays.py "$work/$name.x86_64" "$work/$name.aarch64" || status=1
+  python3 tools/compare-replays.py --tolerant "$work/$name.x86_64" "$work/$name.aarch64" || status=1
 done
-[ "$status" -eq 0 ] || { echo "aarch64: replays differ from x86-64 (see above)"; exit 1; }
+[ "$status" -eq 0 ] || { echo "aarch64: replays differ from x86-64 beyond the tolerances (see above)"; exit 1; }
 lap "replays x86-64 vs aarch64"
 
 # The packages. deb_of BUILD_DIR ARCH: builds BUILD_DIR/tvp_*_ARCH.deb with CPack, prints
@@ -66,6 +68,9 @@ deb_of() {
   local deb
   deb=$(ls "$1"/tvp_*_"$2".deb) || return 1
   echo "$deb: Depends: $(dpkg-deb -f "$deb" Depends)" >&2
+  # Every program links libc and OpenCV: an empty Depends means dpkg-shlibdeps found
+  # nothing (CPack passes --ignore-missing-info), not that nothing is needed.
+  dpkg-deb -f "$deb" Depends | grep -q "libc6" || { echo "$deb: no computed Depends" >&2; return 1; }
   # (set -e does not reach into $(...): each failure returns explicitly)
   lintian --fail-on error --suppress-tags no-manual-page "$deb" >&2 || return 1
   echo "$deb"

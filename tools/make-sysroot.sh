@@ -50,7 +50,7 @@ packages=(
 )
 
 # Bump when the post-processing below changes, so cached sysroots are rebuilt.
-format=3
+format=4
 key=$(printf '%s\n' "$suite" "$arch" "$format" "${packages[@]}" | sha256sum | cut -c1-16)
 if [ "${1:-}" = "--print-key" ]; then
   echo "$key"
@@ -142,6 +142,10 @@ import glob, os, subprocess, sys, tarfile, io
 root, final = sys.argv[1], sys.argv[2]
 entries = []
 os.makedirs(os.path.join(root, "var/lib/dpkg/info"), exist_ok=True)
+# "1": the multiarch database layout (list files named pkg:arch.list for Multi-Arch: same
+# packages); without it dpkg reads pkg.list and finds none of those.
+with open(os.path.join(root, "var/lib/dpkg/info/format"), "w") as f:
+    f.write("1\n")
 for sub in ("updates", "triggers"):
     os.makedirs(os.path.join(root, "var/lib/dpkg", sub), exist_ok=True)
 for deb in sorted(glob.glob(os.path.join(root, "var/cache/apt/archives/*.deb"))):
