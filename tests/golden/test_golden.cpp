@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -122,6 +123,30 @@ std::string mavlink_diff(const std::string& expected, const std::string& actual)
          os.str();
 }
 
+#ifdef TVP_GOLDEN_FIXES_TOLERANT
+// fixes.csv of another architecture: the same rows and decisions, numbers within the
+// cross-replay tolerances (tools/compare-replays.py: 1e-4 m, 1e-9° lat/lon, 1e-4° yaw).
+std::string fixes_within_tolerance(const fs::path& expected, const fs::path& actual) {
+  const auto e = tvp::recording::read_fixes_csv(expected.string());
+  const auto a = tvp::recording::read_fixes_csv(actual.string());
+  if (e.size() != a.size()) return "  " + std::to_string(a.size()) + " fixes, blessed " + std::to_string(e.size()) + "\n";
+  std::ostringstream os;
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    const tvp::Fix& x = e[i];
+    const tvp::Fix& y = a[i];
+    const bool same_decisions = x.t_ns == y.t_ns && x.valid == y.valid && x.status == y.status &&
+                                x.target == y.target && x.mode == y.mode && x.yaw_valid == y.yaw_valid &&
+                                x.height_source == y.height_source;
+    const bool close = (x.uav_ned_m - y.uav_ned_m).cwiseAbs().maxCoeff() <= 1e-4 &&
+                       std::abs(x.lat_deg - y.lat_deg) <= 1e-9 && std::abs(x.lon_deg - y.lon_deg) <= 1e-9 &&
+                       std::abs(x.alt_m - y.alt_m) <= 1e-4 && std::abs(x.yaw_rad - y.yaw_rad) * 180.0 / M_PI <= 1e-4 &&
+                       std::abs(x.sigma_h_m - y.sigma_h_m) <= 1e-4 && std::abs(x.sigma_v_m - y.sigma_v_m) <= 1e-4;
+    if (!same_decisions || !close) os << "  fix " << i << " (t_ns " << x.t_ns << ") differs beyond the tolerances\n";
+  }
+  return os.str();
+}
+#endif
+
 class Golden : public testing::TestWithParam<std::string> {};
 
 TEST_P(Golden, ReplayGivesTheBlessedStreamsByteForByte) {
@@ -139,6 +164,17 @@ TEST_P(Golden, ReplayGivesTheBlessedStreamsByteForByte) {
     ASSERT_TRUE(fs::exists(expected)) << expected << " missing: run tools/bless-golden.sh";
     const std::string e = slurp(expected), a = slurp(out / name);
     if (e == a) continue;
+#ifdef TVP_GOLDEN_FIXES_TOLERANT
+    if (std::string(name) == "fixes.csv") {
+      const std::string why = fixes_within_tolerance(expected, out / name);
+      if (why.empty()) {
+        std::printf("%s: fixes.csv within the cross-architecture tolerances (not byte-identical)\n", GetParam().c_str());
+        continue;
+      }
+      report += "fixes.csv beyond the cross-architecture tolerances:\n" + why;
+      continue;
+    }
+#endif
     report += std::string(name) + " (" + std::to_string(e.size()) + " bytes blessed, " + std::to_string(a.size()) +
               " now):\n" + (std::string(name) == "mavlink.bin" ? mavlink_diff(e, a) : text_diff(e, a));
   }
