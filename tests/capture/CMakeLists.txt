@@ -62,6 +62,6 @@ endif()
 
 if(TARGET tvp-capture)
   tvp_add_test(test_tvp_capture_cli SOURCES test_tvp_capture_cli.cpp DEPS tvp::recording tvp::config opencv_core)
-  target_compile_definitions(test_tvp_capture_cli PRIVATE TVP_CAPTURE_CLI="$<TARGET_FILE:tvp-capture>")
+  target_compile_definitions(test_tvp_capture_cli PRIVATE TVP_CAPTURE_CLI="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-capture>")
   add_dependencies(test_tvp_capture_cli tvp-capture)
 endif()
