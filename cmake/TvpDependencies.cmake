@@ -19,6 +19,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(LIBSYSTEMD IMPORTED_TARGET libsystemd)
 pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
+# Video decoding/encoding of recordings (src/recording): FFmpeg's libraries directly, for
+# the luma plane without colour conversion and the codecs' own threads; zstd for the
+# search-region mode.
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

@@ -10,6 +10,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   libsystemd-dev libcamera-dev libapriltag-dev
+  # Recordings: FFmpeg's libraries (decode to luma, FFV1/H.264/H.265 encode; libavcodec59
+  # brings libx264 and libx265) and zstd for the search-region mode.
+  libavformat-dev libavcodec-dev libavutil-dev libzstd-dev
   python3 python3-venv
   gpsd gpsd-clients socat
   clang libclang-rt-14-dev

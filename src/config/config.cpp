@@ -214,12 +214,12 @@ class Section {
 
 const std::vector<std::string> kSections = {"camera",    "mount",  "target",    "survey",      "detector",
                                             "telemetry", "height", "smoothing", "uncertainty", "outputs",
-                                            "capture"};
+                                            "capture",   "recording"};
 /// Every section a `--set` may name, nested ones included.
 const std::vector<std::string> kSetSections = {"camera",    "mount",       "target",  "survey",
                                                "detector",  "telemetry",   "height",  "smoothing",
                                                "uncertainty", "outputs", "outputs.nmea", "outputs.mavlink",
-                                               "capture"};
+                                               "capture", "recording"};
 
 void read_camera(const Context& ctx, const toml::table& root, CameraConfig& c) {
   Section s(ctx, &root, "camera");
@@ -523,6 +523,19 @@ void read_capture(const Context& ctx, const toml::table& root, const geometry::I
   if (const auto e = cap::validate(c)) s.fail(e->key, s.node(e->key.c_str()), e->message);
 }
 
+/// [recording] (tvp/recording/params.hpp): the keys, then RecordingParams' own check.
+void read_recording(const Context& ctx, const toml::table& root, recording::RecordingParams& r) {
+  Section s(ctx, &root, "recording");
+  const std::string mode = s.string("mode", recording::to_string(r.mode), {"region", "ffv1", "h264", "h265", "png"});
+  recording::recording_mode_from_string(mode, r.mode);
+  r.bitrate_kbps = s.integer("bitrate_kbps", r.bitrate_kbps, recording::kMinBitrateKbps, recording::kMaxBitrateKbps);
+  r.keyframe_interval_s = s.number("keyframe_interval_s", r.keyframe_interval_s,
+                                   between(recording::kMinKeyframeIntervalS, recording::kMaxKeyframeIntervalS));
+  r.encoder = s.string("encoder", r.encoder);
+  s.finish();
+  if (const auto e = recording::validate(r)) s.fail(e->key, s.node(e->key.c_str()), e->message);
+}
+
 void apply_overrides(Context& ctx, toml::table& root, const std::vector<Override>& overrides) {
   for (const Override& o : overrides) {
     const std::string text = o.section + "." + o.key + "=" + o.value;
@@ -584,6 +597,7 @@ Config from_table(Context& ctx, toml::table& root, const std::vector<Override>& 
   read_uncertainty(ctx, root, cfg.uncertainty);
   read_outputs(ctx, root, cfg.outputs);
   read_capture(ctx, root, cfg.camera.intrinsics, cfg.capture);
+  read_recording(ctx, root, cfg.recording);
   return cfg;
 }
 

@@ -13,11 +13,15 @@ namespace {
 
 std::string join(const std::string& dir, const char* name) { return (fs::path(dir) / name).string(); }
 
-// video.mkv first, then frames/, then any other video.<ext> (a recording made by other
-// equipment, e.g. video.mp4).
+// video.mkv first, then regions.tvpr, then frames/, then any other video.<ext> (a
+// recording made by other equipment, e.g. video.mp4).
 std::string find_video(const std::string& dir) {
   const std::string mkv = join(dir, RecordingLayout::video_mkv);
+  const std::string regions = join(dir, RecordingLayout::regions_file);
+  if (fs::is_regular_file(mkv) && fs::exists(regions))
+    throw CsvError(dir + ": holds both video.mkv and regions.tvpr; keep the one the frames.csv belongs to");
   if (fs::is_regular_file(mkv)) return mkv;
+  if (fs::is_regular_file(regions)) return regions;
   const std::string seq = join(dir, RecordingLayout::frames_dir);
   if (fs::is_directory(seq)) return seq;
   std::vector<std::string> others;
@@ -43,7 +47,7 @@ std::string prepare_dir(const std::string& dir) {
 
 }  // namespace
 
-RecordingReader::RecordingReader(const std::string& dir) : dir_(dir) {
+RecordingReader::RecordingReader(const std::string& dir, const FrameReadOptions& read_options) : dir_(dir) {
   if (!fs::is_directory(dir)) throw CsvError(dir + ": recording directory does not exist");
   frames_csv_path_ = join(dir, RecordingLayout::frames_csv);
   frames_ = read_frames_csv(frames_csv_path_);
@@ -51,7 +55,7 @@ RecordingReader::RecordingReader(const std::string& dir) : dir_(dir) {
   const std::string cfg = join(dir, RecordingLayout::config_toml);
   if (fs::is_regular_file(cfg)) config_path_ = cfg;
   video_path_ = find_video(dir);
-  source_ = FrameSource::open(video_path_);
+  source_ = FrameSource::open(video_path_, read_options);
   const int hint = source_->frame_count_hint();
   if (hint >= 0 && static_cast<std::size_t>(hint) != frames_.size())
     throw CsvError(video_path_ + ": " + std::to_string(hint) + " images, but " + frames_csv_path_ + " has " +
@@ -90,18 +94,19 @@ bool RecordingReader::next(cv::Mat& grey, FrameRow& row) {
 
 RecordingWriter::RecordingWriter(const std::string& dir, const RecordingWriterOptions& options)
     : dir_(prepare_dir(dir)),
-      sink_(FrameSink::open(options.format,
-                            join(dir, options.format == VideoFormat::ffv1_mkv ? RecordingLayout::video_mkv
-                                                                              : RecordingLayout::frames_dir),
-                            options.width_px, options.height_px, options.fps)),
+      mode_(options.format),
+      sink_(FrameSink::open(options.format, join(dir, frames_file_name(options.format)), options.width_px,
+                            options.height_px, options.fps, options.encoder)),
       frames_csv_(join(dir, RecordingLayout::frames_csv), {"index", "t_ns"}),
       telemetry_(join(dir, RecordingLayout::telemetry_csv)) {}
 
-void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns) {
+void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns) { write_frame(grey, t_ns, cv::Rect()); }
+
+void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns, const cv::Rect& search_region) {
   if (index_ > 0 && t_ns <= last_t_ns_)
     throw CsvError(frames_csv_.path() + ": frame " + std::to_string(index_) + " t_ns " + std::to_string(t_ns) +
                    " not after the previous frame's " + std::to_string(last_t_ns_));
-  sink_->write(grey);
+  sink_->write(grey, search_region);
   frames_csv_.integer(index_).integer(t_ns);
   frames_csv_.end_row();
   ++index_;

@@ -420,6 +420,7 @@ int run(const Options& o) {
   tvp::replay::RunInfo info;
   info.recording = o.recording;
   info.video = in.video;
+  info.decoder = in.reader ? in.reader->decoder_description() : in.source->decoder_description();
   info.config = cfg.path;
   info.reference = o.reference;
   info.width_px = grey.cols;
@@ -465,6 +466,7 @@ int main(int argc, char** argv) {
   // Errors are reported once, by us, naming the file; OpenCV's backend probing chatter
   // (GStreamer, image-sequence patterns) would only bury them.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  tvp::recording::quiet_libav_logging();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

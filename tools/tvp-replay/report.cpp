@@ -157,6 +157,7 @@ json make_summary(const RunInfo& info, const std::vector<Fix>& fixes, const std:
       {"beyond_detector", timing_json(facts, &FrameFacts::beyond_detector_ms)},
       {"pipeline_total", timing_json(facts, &FrameFacts::total_ms)},
   };
+  s["decoder"] = info.decoder;
   s["wall_s"] = info.wall_s;
   s["throughput_fps"] = info.wall_s > 0 ? static_cast<double>(fixes.size()) / info.wall_s : 0.0;
   s["pipeline_fps"] = pipeline_ms_sum > 0 ? static_cast<double>(fixes.size()) / (pipeline_ms_sum * 1e-3) : 0.0;
@@ -205,6 +206,7 @@ std::string summary_table(const json& s) {
     std::snprintf(line, sizeof line, "              %-16s %7.3f %7.3f %7.3f\n", k, d(t["mean"]), d(t["p95"]), d(t["max"]));
     os << line;
   }
+  if (s.contains("decoder")) os << "decoder       " << s["decoder"].get<std::string>() << " (decode = waiting for it)\n";
   os << "throughput    " << fmt("%.1f", d(s["throughput_fps"])) << " frames/s (decode included), pipeline alone "
      << fmt("%.1f", d(s["pipeline_fps"])) << " frames/s\n";
   if (s.contains("reference")) {

@@ -19,12 +19,15 @@ struct FrameFacts {
   bool detected = false;
   SearchMode mode = SearchMode::full;
   TargetKind detected_target = TargetKind::none;
+  /// Time the pipeline waited for its next frame: decoding runs ahead on its own thread, so
+  /// this is the hand-off plus whatever decoding could not hide.
   double decode_ms = 0, detect_ms = 0, binarise_ms = 0, segment_ms = 0, match_ms = 0;
   double telemetry_ms = 0, geometry_ms = 0, output_ms = 0, beyond_detector_ms = 0, total_ms = 0;
 };
 
 struct RunInfo {
   std::string recording, video, config, reference;
+  std::string decoder;  ///< what decoded the frames (FrameSource::decoder_description)
   int width_px = 0, height_px = 0;
   double wall_s = 0.0;  ///< the whole frame loop, decoding included
   double hold_s = 0.0;  ///< [smoothing] hold_s, for the visibility analysis

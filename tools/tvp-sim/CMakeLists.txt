@@ -2,5 +2,5 @@
 if(TARGET tvp::config)
   tvp_add_executable(tvp-sim
     SOURCES main.cpp
-    DEPS tvp_tool_common tvp::sim tvp::recording tvp::config CLI11::CLI11 PkgConfig::TOMLPLUSPLUS opencv_core)
+    DEPS tvp_tool_common tvp::sim tvp::recording tvp::config tvp::pipeline CLI11::CLI11 PkgConfig::TOMLPLUSPLUS opencv_core)
 endif()

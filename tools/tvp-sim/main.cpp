@@ -3,6 +3,12 @@
 //
 //   tvp-sim --scenario landing --out DIR [--config FILE] [--width 1280 --height 720]
 //           [--fps 30] [--duration-s N] [--seed N] [--noise-model paper|none] [--height-m 220]
+//           [--format auto|mkv|png|ffv1|h264|h265|region] [--bitrate-kbps N]
+//           [--keyframe-interval-s S] [--encoder auto|software|NAME]
+//
+// --format region runs the daemon's pipeline on every rendered frame (as tvpd would,
+// telemetry fed up to the frame time + latency + max gap) to know its search region, and
+// writes the fixes it gave as fixes.csv: the replay of such a recording must reproduce them.
 
 #include <algorithm>
 #include <cmath>
@@ -21,6 +27,8 @@
 
 #include "tvp/config/config.hpp"
 #include "interrupt.hpp"
+#include "tvp/pipeline/pipeline.hpp"
+#include "tvp/recording/files.hpp"
 #include "tvp/recording/csv.hpp"
 #include "tvp/recording/output_files.hpp"
 #include "tvp/recording/recording.hpp"
@@ -51,6 +59,9 @@ struct Args {
   double drift = 1.0;
   std::string keyframes;
   std::string format = "auto";
+  int bitrate_kbps = 8000;
+  double keyframe_interval_s = 1.0;
+  std::string encoder = "auto";
   int threads = 1;
   double sensor_noise_dn = 1.0;
   double exposure_ms = 4.0;
@@ -248,14 +259,44 @@ int run(const Args& a, bool duration_given) {
       sim::make_telemetry(*trajectory, timing, noise, t_ns.front(), t_ns.back(), a.seed);
   const sim::GainSchedule gain(duration_s, !a.no_gain_changes, a.seed);
 
-  if (a.format != "auto" && a.format != "png" && a.format != "mkv")
-    throw std::runtime_error("--format " + a.format + ": expected auto, mkv or png");
+  recording::RecordingMode format = recording::RecordingMode::png_sequence;
+  if (a.format != "auto" && a.format != "mkv" && !recording::recording_mode_from_string(a.format, format))
+    throw std::runtime_error("--format " + a.format + ": expected auto, mkv, png, ffv1, h264, h265 or region");
+  recording::RecordingParams rp;
+  rp.mode = format;
+  rp.bitrate_kbps = a.bitrate_kbps;
+  rp.keyframe_interval_s = a.keyframe_interval_s;
+  rp.encoder = a.encoder;
+  if (a.format != "auto" && a.format != "mkv")
+    if (const auto e = recording::validate(rp)) throw std::runtime_error("--" + e->key + ": " + e->message);
   recording::StagedDirectory staging(a.out, "tvp-sim");
   const std::string dir = staging.staging_dir();
-  recording::VideoFormat format = recording::VideoFormat::png_sequence;
   if (a.format == "mkv" || (a.format == "auto" && recording::ffv1_round_trip_works(dir)))
-    format = recording::VideoFormat::ffv1_mkv;
-  recording::RecordingWriter writer(dir, {format, camera.width_px(), camera.height_px(), a.fps});
+    format = recording::RecordingMode::ffv1_mkv;
+  const bool live = format == recording::RecordingMode::regions;
+  recording::RecordingWriter writer(
+      dir, {format, camera.width_px(), camera.height_px(), a.fps, rp.encoder_options()});
+
+  // The recording's config, written now: a region recording's live pipeline runs on exactly
+  // the configuration its replay will read.
+  std::string calibration_name;
+  if (!cfg.camera.calibration_file.empty()) {
+    calibration_name = "camera.yml";
+    write_calibration((fs::path(dir) / calibration_name).string(), camera.intrinsics());
+  }
+  const std::string config_text = recording_config_text(cfg, calibration_name, a.config, a);
+  writer.write_config(config_text);
+  std::optional<pipeline::Pipeline> pipe;
+  std::optional<recording::FixesCsvWriter> live_fixes;
+  if (live) {
+    pipe.emplace(config::load_string(config_text, (fs::path(dir) / "config.toml").string(), dir, {}));
+    live_fixes.emplace((fs::path(dir) / recording::RecordingLayout::fixes_csv).string());
+  }
+  // As the daemon (and tvp-replay): a frame is processed once the telemetry bracketing its
+  // exposure has arrived, i.e. with every sample up to t + latency + max gap.
+  const std::int64_t lookahead_ns =
+      static_cast<std::int64_t>(std::llround((cfg.telemetry.latency_ms + cfg.telemetry.max_gap_ms) * 1e6));
+  std::size_t ia = 0, ih = 0;
 
   std::vector<recording::TruthRow> truth;
   truth.reserve(t_ns.size());
@@ -276,7 +317,17 @@ int run(const Args& a, bool duration_given) {
     fp.gain = gain.gain(ts);
     fp.noise_seed = sim::Rng::derive(a.seed, 1000 + i);
     renderer.render(fp, frame);
-    writer.write_frame(frame, t_ns[i]);
+    if (pipe) {
+      while (ia < telemetry.attitude.size() && telemetry.attitude[ia].t_ns <= t_ns[i] + lookahead_ns)
+        pipe->push(telemetry.attitude[ia++]);
+      while (ih < telemetry.height.size() && telemetry.height[ih].t_ns <= t_ns[i] + lookahead_ns)
+        pipe->push(telemetry.height[ih++]);
+      const pipeline::FrameResult& r = pipe->process(frame, t_ns[i]);
+      live_fixes->write(r.fix);
+      writer.write_frame(frame, t_ns[i], r.detection != nullptr ? r.detection->search_region : cv::Rect());
+    } else {
+      writer.write_frame(frame, t_ns[i]);
+    }
     truth.push_back(sim::truth_row(t_ns[i], fp.pose, camera, mount, local, renderer.scene().target));
     render_ms.push_back(renderer.stats().render_ms);
     sensor_ms += renderer.stats().sensor_ms;
@@ -285,13 +336,8 @@ int run(const Args& a, bool duration_given) {
     if ((i + 1) % 100 == 0) std::fprintf(stderr, "tvp-sim: %zu/%zu frames\n", i + 1, t_ns.size());
   }
   recording::write_telemetry(writer.telemetry(), telemetry);
-  std::string calibration_name;
-  if (!cfg.camera.calibration_file.empty()) {
-    calibration_name = "camera.yml";
-    write_calibration((fs::path(dir) / calibration_name).string(), camera.intrinsics());
-  }
-  writer.write_config(recording_config_text(cfg, calibration_name, a.config, a));
   writer.close();
+  if (live_fixes) live_fixes->close();
   recording::write_truth_csv((fs::path(dir) / recording::RecordingLayout::truth_csv).string(), truth);
   tools::InterruptGuard::check();
   staging.commit_as_new();
@@ -302,8 +348,14 @@ int run(const Args& a, bool duration_given) {
   for (double v : render_ms) mean += v;
   mean /= static_cast<double>(render_ms.size());
   const std::size_t n = t_ns.size();
-  std::printf("tvp-sim: %zu frames %dx%d (%s) -> %s\n", n, camera.width_px(), camera.height_px(),
-              format == recording::VideoFormat::ffv1_mkv ? "video.mkv FFV1" : "frames/*.png", a.out.c_str());
+  const recording::SinkStats& ws = writer.stats();
+  std::printf("tvp-sim: %zu frames %dx%d (%s, %s%s) -> %s\n", n, camera.width_px(), camera.height_px(),
+              recording::frames_file_name(format), writer.encoder_name().c_str(), live ? ", live fixes.csv" : "",
+              a.out.c_str());
+  std::printf("recorder: %.0f bytes/frame (%.3f MB/s at %.0f fps), %.2f ms/frame wall, %.2f ms CPU\n",
+              static_cast<double>(ws.bytes) / static_cast<double>(n),
+              static_cast<double>(ws.bytes) / static_cast<double>(n) * a.fps * 1e-6, a.fps,
+              ws.total_wall_ms / static_cast<double>(n), ws.total_cpu_ms / static_cast<double>(n));
   std::printf("render ms/frame: mean %.1f, median %.1f, p95 %.1f, max %.1f (wall, threads %d), CPU %.1f; sensor "
               "%.1f ms/frame; supersampled pixels/frame %.0f\n",
               mean, sorted[n / 2], sorted[std::min(n - 1, n * 95 / 100)], sorted.back(), a.threads,
@@ -337,7 +389,14 @@ int main(int argc, char** argv) {
   app.add_option("--rock-hz", a.rock_hz, "rocking frequency, Hz")->capture_default_str();
   app.add_option("--drift", a.drift, "scale of the random drift (0 = none)")->capture_default_str();
   app.add_option("--keyframes", a.keyframes, "keyframes CSV: t_s,north_m,east_m,down_m,roll_deg,pitch_deg,yaw_deg");
-  app.add_option("--format", a.format, "auto (FFV1 mkv if it round-trips, else PNG) | mkv | png")->capture_default_str();
+  app.add_option("--format", a.format,
+                 "auto (FFV1 mkv if it round-trips, else PNG) | mkv (= ffv1) | png | ffv1 | h264 | h265 | region "
+                 "(runs the pipeline live for the search regions, writes its fixes.csv)")
+      ->capture_default_str();
+  app.add_option("--bitrate-kbps", a.bitrate_kbps, "h264/h265 bitrate, kbit/s")->capture_default_str();
+  app.add_option("--keyframe-interval-s", a.keyframe_interval_s, "h264/h265 GOP; region: full-frame interval, s")
+      ->capture_default_str();
+  app.add_option("--encoder", a.encoder, "h264/h265: auto | software | an FFmpeg encoder name")->capture_default_str();
   app.add_option("--threads", a.threads, "render threads")->capture_default_str();
   app.add_option("--sensor-noise-dn", a.sensor_noise_dn, "read noise σ, DN (0 = noise-free images)")->capture_default_str();
   app.add_option("--exposure-ms", a.exposure_ms, "exposure time for the motion blur, ms")->capture_default_str();
@@ -352,6 +411,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-distractors", a.no_distractors, "plain ground: no lines, rectangles, helipad, tree shadows");
   app.add_flag("--shadow-on-target", a.shadow_on_target, "a mast's shadow across part of the target");
   CLI11_PARSE(app, argc, argv);
+  tvp::recording::quiet_libav_logging();
   tvp::tools::InterruptGuard interrupts;
   try {
     return run(a, app.count("--duration-s") > 0);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "tvp/capture/params.hpp"
+#include "tvp/recording/params.hpp"
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/attitude.hpp"
 #include "tvp/geometry/camera.hpp"
@@ -133,6 +134,8 @@ struct Config {
   /// when the section leaves them 0) and agree with [camera]; a relative file-source
   /// device is resolved against the config file's folder.
   capture::CaptureParams capture;
+  /// [recording]: the format the daemon records its frames in (tvp/recording/params.hpp).
+  recording::RecordingParams recording;
 };
 
 /// One `--set section.key=value` override; value is parsed as a TOML value

@@ -1,6 +1,7 @@
 #pragma once
 // A recording directory (conventions.md):
-//   video.mkv | video.<any OpenCV-readable> | frames/000000.png …
+//   video.mkv (FFV1, H.264 or H.265) | regions.tvpr (search regions, regions.hpp)
+//   | frames/000000.png … | video.<any libav-readable>
 //   frames.csv, telemetry.csv, config.toml, [truth.csv], [fixes.csv]
 // Written by the daemon and by tvp-sim, read by tvp-replay.
 
@@ -8,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -20,6 +22,7 @@ namespace tvp::recording {
 /// File names inside a recording directory.
 struct RecordingLayout {
   static constexpr const char* video_mkv = "video.mkv";
+  static constexpr const char* regions_file = "regions.tvpr";
   static constexpr const char* frames_dir = "frames";
   static constexpr const char* frames_csv = "frames.csv";
   static constexpr const char* telemetry_csv = "telemetry.csv";
@@ -35,15 +38,17 @@ class RecordingReader {
   /// Throws CsvError naming the file when the directory, frames.csv, telemetry.csv or the
   /// frames are missing or invalid, or when an image sequence has a different number of
   /// images than frames.csv has rows.
-  explicit RecordingReader(const std::string& dir);
+  explicit RecordingReader(const std::string& dir, const FrameReadOptions& read_options = {});
 
   const std::string& dir() const noexcept { return dir_; }
   const std::vector<FrameRow>& frames() const noexcept { return frames_; }
   const TelemetryLog& telemetry() const noexcept { return telemetry_; }
   /// Path of config.toml, or "" when the recording has none.
   const std::string& config_path() const noexcept { return config_path_; }
-  /// The video file or the frames/ directory.
+  /// The video file, the region file or the frames/ directory.
   const std::string& video_path() const noexcept { return video_path_; }
+  /// What decodes the frames (FrameSource::decoder_description).
+  std::string decoder_description() const { return source_->decoder_description(); }
   /// truth.csv / fixes.csv if present (validated when read).
   std::optional<std::vector<TruthRow>> read_truth() const;
   std::optional<std::vector<Fix>> read_fixes() const;
@@ -69,10 +74,16 @@ class RecordingReader {
 };
 
 struct RecordingWriterOptions {
-  VideoFormat format = VideoFormat::ffv1_mkv;
+  RecordingWriterOptions() = default;
+  RecordingWriterOptions(RecordingMode mode, int width, int height, double rate_hz = 30.0, EncoderOptions enc = {})
+      : format(mode), width_px(width), height_px(height), fps(rate_hz), encoder(std::move(enc)) {}
+
+  RecordingMode format = RecordingMode::ffv1_mkv;  ///< the recording mode
   int width_px = 0;
   int height_px = 0;
-  double fps = 30.0;  ///< container metadata only; the true times are in frames.csv
+  double fps = 30.0;  ///< container metadata (and lossy rate control); the true times are in frames.csv
+  /// Bitrate, keyframe interval, encoder selection, region margin (RecordingParams::encoder_options()).
+  EncoderOptions encoder;
 };
 
 /// Writes a recording directory: frames + frames.csv as they come, telemetry.csv through
@@ -82,7 +93,18 @@ class RecordingWriter {
  public:
   RecordingWriter(const std::string& dir, const RecordingWriterOptions& options);
   /// Throws CsvError when t_ns does not increase or the frame has the wrong size/type.
+  /// In region mode a frame without its search region stores no pixels (unless a full
+  /// frame is due): use the overload below.
   void write_frame(const cv::Mat& grey, std::int64_t t_ns);
+  /// search_region: the region the detector searched in this frame (Detection::search_region,
+  /// full-resolution pixels; empty when the detector did not run). Only region mode uses it.
+  /// Does not allocate in steady state.
+  void write_frame(const cv::Mat& grey, std::int64_t t_ns, const cv::Rect& search_region);
+  /// The writer's own cost: bytes, wall and CPU time of encoding and writing the frames.
+  const SinkStats& stats() const noexcept { return sink_->stats(); }
+  /// The encoder in use ("ffv1", "libx264", "h264_v4l2m2m", "regions/zstd", "png").
+  const std::string& encoder_name() const noexcept { return sink_->encoder_name(); }
+  RecordingMode mode() const noexcept { return mode_; }
   TelemetryCsvWriter& telemetry() noexcept { return telemetry_; }
   void write_config(const std::string& toml_text);
   int frames_written() const noexcept { return static_cast<int>(index_); }
@@ -91,6 +113,7 @@ class RecordingWriter {
 
  private:
   std::string dir_;
+  RecordingMode mode_;
   std::unique_ptr<FrameSink> sink_;
   CsvWriter frames_csv_;
   TelemetryCsvWriter telemetry_;

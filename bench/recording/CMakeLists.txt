@@ -1,0 +1,7 @@
+# bench_recording: bytes/s, recorder cost, replay speed and accuracy of each recording
+# mode (issue 13; src/recording/README.md, "Measured"). Not registered with CTest.
+if(TARGET tvp::pipeline AND TARGET tvp::recording)
+  add_executable(bench_recording eval_recording.cpp)
+  target_link_libraries(bench_recording PRIVATE tvp::pipeline tvp::recording tvp::config CLI11::CLI11 opencv_core)
+  tvp_target_warnings(bench_recording)
+endif()
