@@ -11,6 +11,10 @@
 //   bench_recording decode RECORDING [--threads N] [--prefetch N] [--pipeline]
 //     Decode-only (or decode + pipeline) throughput of one recording: frames/s, and the
 //     time the consumer waited for frames. Run under callgrind for instruction counts.
+//   bench_recording record SOURCE --mode M[:arg] [--frames N]
+//     The recorder alone: SOURCE's frames (and, for region mode, the live pipeline's regions)
+//     are prepared first, then only RecordingWriter::write_frame is inside the callgrind
+//     measurement region (valgrind --tool=callgrind --collect-atstart=no; divide by N).
 //   bench_recording ffv1 SOURCE [--frames N]
 //     FFV1 settings (coder, context model, slices, keyframe interval) on SOURCE's frames:
 //     bytes/frame, encode and decode ms per frame at 1 and 2 decoder threads.
@@ -30,6 +34,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <valgrind/callgrind.h>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -180,7 +186,8 @@ pipeline::ReferenceTrack reference_of(const std::vector<recording::TruthRow>& tr
   return pipeline::ReferenceTrack(std::move(pts));
 }
 
-int eval(const std::vector<std::string>& sources, const std::vector<std::string>& mode_names, const std::string& work) {
+int eval(const std::vector<std::string>& sources, const std::vector<std::string>& mode_names, const std::string& work,
+         int max_frames) {
   std::vector<ModeSpec> modes;
   for (const auto& m : mode_names) modes.push_back(parse_mode(m));
   std::printf("| flight | mode | encoder | bytes/frame | MB/s | h on 64 GB | rec ms/frame wall / CPU | replay fps | "
@@ -211,7 +218,7 @@ int eval(const std::vector<std::string>& sources, const std::vector<std::string>
     cv::Mat grey;
     recording::FrameRow row;
     const auto t0 = Clock::now();
-    while (reader.next(grey, row)) {
+    while (static_cast<int>(lossless.fixes.size()) < max_frames && reader.next(grey, row)) {
       feed.feed(pipe, row.t_ns);
       const auto& res = pipe.process(grey, row.t_ns);
       lossless.fixes.push_back(res.fix);
@@ -227,7 +234,7 @@ int eval(const std::vector<std::string>& sources, const std::vector<std::string>
     }
     lossless.fixes_csv = fixes_text(base + "/lossless-fixes.csv", lossless.fixes);
     const Accuracy la = accuracy(lossless, truth, ref, nullptr);
-    const double n = static_cast<double>(fr.size());
+    const double n = static_cast<double>(lossless.fixes.size());
     std::printf("| %s | source (lossless replay) | %s | | | | | | %.4f | %.4f | %.4f | %.4f | %d | |\n",
                 fs::path(src).filename().c_str(), reader.decoder_description().c_str(), la.availability,
                 la.centre_rms_px, la.h_rms_m, la.h_p95_m, la.false_fixes);
@@ -243,7 +250,7 @@ int eval(const std::vector<std::string>& sources, const std::vector<std::string>
                   fs::path(src).filename().c_str(), modes[k].label.c_str(), writers[k]->encoder_name().c_str(), bpf,
                   bpf * fps / kBytesPerMB, kCardBytes / (bpf * fps) / 3600.0, st.total_wall_ms / n, st.total_cpu_ms / n,
                   n / r.wall_s, a.availability, a.centre_rms_px, a.h_rms_m, a.h_p95_m, a.false_fixes, a.identical,
-                  fr.size());
+                  lossless.fixes.size());
       std::fflush(stdout);
     }
   }
@@ -267,7 +274,10 @@ int decode(const std::string& rec, int threads, int prefetch, bool with_pipeline
   const auto t0 = Clock::now();
   while (n < max_frames) {
     const auto w0 = Clock::now();
-    if (!reader.next(grey, row)) break;
+    CALLGRIND_TOGGLE_COLLECT;  // the measurement region: the consumer's next() alone
+    const bool got = reader.next(grey, row);
+    CALLGRIND_TOGGLE_COLLECT;
+    if (!got) break;
     wait_ms += ms_since(w0);
     if (pipe) {
       const auto p0 = Clock::now();
@@ -281,6 +291,41 @@ int decode(const std::string& rec, int threads, int prefetch, bool with_pipeline
   std::printf("%s: %d frames %dx%d, %s\n", rec.c_str(), n, grey.cols, grey.rows, reader.decoder_description().c_str());
   std::printf("%.1f frames/s; per frame: %.3f ms wall, %.3f ms waiting for frames, %.3f ms pipeline\n", n / (wall * 1e-3),
               wall / n, wait_ms / n, pipe_ms / n);
+  return 0;
+}
+
+int record(const std::string& src, const std::string& mode_name, const std::string& work, int max_frames) {
+  const ModeSpec m = parse_mode(mode_name);
+  recording::RecordingReader reader(src);
+  const config::Config cfg = config::load_file(reader.config_path());
+  pipeline::Pipeline pipe(cfg);
+  TelemetryFeeder feed(reader.telemetry(), cfg);
+  std::vector<cv::Mat> frames;
+  std::vector<cv::Rect> regions;
+  std::vector<std::int64_t> times;
+  cv::Mat g;
+  recording::FrameRow row;
+  while (static_cast<int>(frames.size()) < max_frames && reader.next(g, row)) {
+    feed.feed(pipe, row.t_ns);
+    const auto& res = pipe.process(g, row.t_ns);
+    regions.push_back(res.detection ? res.detection->search_region : cv::Rect());
+    frames.push_back(g.clone());
+    times.push_back(row.t_ns);
+  }
+  const std::string dir = (fs::path(work) / ("record-" + m.label)).string();
+  fs::remove_all(dir);
+  recording::RecordingWriter w(dir, {m.mode, frames[0].cols, frames[0].rows, 30.0, m.enc});
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    CALLGRIND_TOGGLE_COLLECT;
+    w.write_frame(frames[i], times[i], regions[i]);
+    CALLGRIND_TOGGLE_COLLECT;
+  }
+  w.close();
+  const auto& st = w.stats();
+  const double n = static_cast<double>(frames.size());
+  std::printf("%s (%s): %zu frames, %.0f bytes/frame, write_frame %.2f ms wall, %.2f ms CPU (calling thread) per frame\n",
+              m.label.c_str(), w.encoder_name().c_str(), frames.size(), static_cast<double>(st.bytes) / n,
+              st.total_wall_ms / n, st.total_cpu_ms / n);
   return 0;
 }
 
@@ -336,12 +381,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> sources;
   std::vector<std::string> modes = {"ffv1", "h264:4000", "h264:8000", "h264:16000", "h265:2000", "h265:4000", "region"};
   std::string work = (fs::temp_directory_path() / "tvp-bench-recording").string();
+  int frames = 1 << 30;
   auto* ev = app.add_subcommand("eval", "record SOURCE in every mode, replay each, compare");
   ev->add_option("SOURCE", sources, "lossless recordings with truth.csv")->required();
   ev->add_option("--modes", modes, "mode[:bitrate_kbps | :region_margin], …")->delimiter(',');
   ev->add_option("--work", work, "scratch directory (recordings of every mode)");
+  ev->add_option("--frames", frames, "only the first N frames of each source");
   std::string rec;
-  int threads = 0, prefetch = 4, frames = 1 << 30;
+  int threads = 0, prefetch = 4;
   bool with_pipeline = false;
   auto* de = app.add_subcommand("decode", "decode throughput of one recording");
   de->add_option("RECORDING", rec)->required();
@@ -349,6 +396,12 @@ int main(int argc, char** argv) {
   de->add_option("--prefetch", prefetch, "frames decoded ahead on the decode thread (0 = none)");
   de->add_option("--frames", frames, "at most this many frames");
   de->add_flag("--pipeline", with_pipeline, "run the pipeline on every frame too");
+  std::string mode = "region";
+  auto* rc = app.add_subcommand("record", "the recorder's cost alone (callgrind measurement region)");
+  rc->add_option("SOURCE", rec)->required();
+  rc->add_option("--mode", mode, "mode[:bitrate_kbps | :region_margin]")->capture_default_str();
+  rc->add_option("--frames", frames, "frames to record");
+  rc->add_option("--work", work, "scratch directory");
   auto* ff = app.add_subcommand("ffv1", "FFV1 settings on a recording's frames");
   ff->add_option("SOURCE", rec)->required();
   ff->add_option("--frames", frames, "frames to use")->capture_default_str();
@@ -356,8 +409,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   recording::quiet_libav_logging();
   try {
-    if (*ev) return eval(sources, modes, work);
+    if (*ev) return eval(sources, modes, work, frames);
     if (*de) return decode(rec, threads, prefetch, with_pipeline, frames);
+    if (*rc) return record(rec, mode, work, frames);
     if (*ff) return ffv1_sweep(rec, work, std::min(frames, 60));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_recording: %s\n", e.what());
