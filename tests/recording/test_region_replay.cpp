@@ -54,6 +54,17 @@ std::string replay_fixes(const fs::path& rec, const std::string& name) {
   return slurp(out / "fixes.csv");
 }
 
+/// "" when equal, else the first differing line of each.
+std::string first_difference(const std::string& a, const std::string& b) {
+  std::istringstream x(a), y(b);
+  std::string lx, ly;
+  for (int line = 1;; ++line) {
+    const bool gx = static_cast<bool>(std::getline(x, lx)), gy = static_cast<bool>(std::getline(y, ly));
+    if (!gx && !gy) return "";
+    if (!gx || !gy || lx != ly) return "line " + std::to_string(line) + ":\n  " + lx + "\n  " + ly;
+  }
+}
+
 void check_flight(const std::string& name, const std::string& args, bool expect_full_search) {
   const fs::path lossless = render(name + "-ffv1", args + " --format ffv1");
   const fs::path region = render(name + "-region", args + " --format region");
@@ -61,16 +72,19 @@ void check_flight(const std::string& name, const std::string& args, bool expect_
   ASSERT_FALSE(live.empty());
   const std::string from_regions = replay_fixes(region, name + "-region");
   const std::string from_lossless = replay_fixes(lossless, name + "-ffv1");
-  EXPECT_EQ(from_regions, live) << "region-mode replay differs from the live fixes";
-  EXPECT_EQ(from_regions, from_lossless) << "region-mode replay differs from the lossless replay";
+  EXPECT_EQ(first_difference(from_regions, live), "") << name << ": region-mode replay differs from the live fixes";
+  EXPECT_EQ(first_difference(from_regions, from_lossless), "")
+      << name << ": region-mode replay differs from the lossless replay";
   // The recording really is regions: most records are partial, and full-frame searches
   // (lost target) store the whole frame.
   const auto index = tvp::recording::read_region_index((region / "regions.tvpr").string());
   int partial = 0;
   for (const auto& r : index) partial += r.full ? 0 : 1;
   EXPECT_GT(partial, static_cast<int>(index.size()) / 2) << name;
-  const bool has_full_search = live.find(",full") != std::string::npos;
-  EXPECT_EQ(has_full_search, expect_full_search) << name;
+  // Every flight starts with one full-frame search; a lost target brings more.
+  int full_searches = 0;
+  for (std::size_t at = live.find(",full,"); at != std::string::npos; at = live.find(",full,", at + 1)) ++full_searches;
+  EXPECT_EQ(full_searches > 1, expect_full_search) << name << ": " << full_searches << " full-frame searches";
   EXPECT_LT(fs::file_size(region / "regions.tvpr"), fs::file_size(lossless / "video.mkv")) << name;
 }
 

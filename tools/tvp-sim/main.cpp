@@ -288,7 +288,13 @@ int run(const Args& a, bool duration_given) {
   writer.write_config(config_text);
   std::optional<pipeline::Pipeline> pipe;
   std::optional<recording::FixesCsvWriter> live_fixes;
+  // The live pipeline is fed the telemetry as telemetry.csv holds it (its decimals), so
+  // that a replay of the recording sees exactly what the live run saw.
+  recording::write_telemetry(writer.telemetry(), telemetry);
+  writer.telemetry().flush();
+  recording::TelemetryLog fed;
   if (live) {
+    fed = recording::read_telemetry_csv((fs::path(dir) / recording::RecordingLayout::telemetry_csv).string());
     pipe.emplace(config::load_string(config_text, (fs::path(dir) / "config.toml").string(), dir, {}));
     live_fixes.emplace((fs::path(dir) / recording::RecordingLayout::fixes_csv).string());
   }
@@ -318,10 +324,8 @@ int run(const Args& a, bool duration_given) {
     fp.noise_seed = sim::Rng::derive(a.seed, 1000 + i);
     renderer.render(fp, frame);
     if (pipe) {
-      while (ia < telemetry.attitude.size() && telemetry.attitude[ia].t_ns <= t_ns[i] + lookahead_ns)
-        pipe->push(telemetry.attitude[ia++]);
-      while (ih < telemetry.height.size() && telemetry.height[ih].t_ns <= t_ns[i] + lookahead_ns)
-        pipe->push(telemetry.height[ih++]);
+      while (ia < fed.attitude.size() && fed.attitude[ia].t_ns <= t_ns[i] + lookahead_ns) pipe->push(fed.attitude[ia++]);
+      while (ih < fed.height.size() && fed.height[ih].t_ns <= t_ns[i] + lookahead_ns) pipe->push(fed.height[ih++]);
       const pipeline::FrameResult& r = pipe->process(frame, t_ns[i]);
       live_fixes->write(r.fix);
       writer.write_frame(frame, t_ns[i], r.detection != nullptr ? r.detection->search_region : cv::Rect());
@@ -335,7 +339,6 @@ int run(const Args& a, bool duration_given) {
     supersampled += renderer.stats().pixels_supersampled;
     if ((i + 1) % 100 == 0) std::fprintf(stderr, "tvp-sim: %zu/%zu frames\n", i + 1, t_ns.size());
   }
-  recording::write_telemetry(writer.telemetry(), telemetry);
   writer.close();
   if (live_fixes) live_fixes->close();
   recording::write_truth_csv((fs::path(dir) / recording::RecordingLayout::truth_csv).string(), truth);
