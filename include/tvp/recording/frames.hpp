@@ -72,7 +72,10 @@ bool recording_mode_from_string(std::string_view s, RecordingMode& mode) noexcep
 /// FFV1's own settings (FFmpeg's ffv1 options). The defaults are what tvp writes; the others
 /// exist for the evaluation that chose them (bench/recording, src/recording/README.md).
 struct Ffv1Settings {
-  int coder = 1;    ///< 0 Golomb-Rice, 1 range coder with a custom state table, -2 range with the default table
+  /// 0 Golomb-Rice (default: measured 2× faster to encode and decode than the range coder for
+  /// +2.4 % bytes on noisy 1080p; src/recording/README.md), 1 range coder with a custom state
+  /// table, -2 range coder with the default table.
+  int coder = 0;
   int context = 0;  ///< 0 small, 1 large context model
   int slices = 4;   ///< slices per frame (4, 6, 9, 12, 16, 24, …): slice threads, and damage stays in one slice
   int gop = 1;      ///< frames per keyframe; 1 = every frame resets the states: frame threads decode in parallel
