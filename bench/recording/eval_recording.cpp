@@ -15,6 +15,12 @@
 //     The recorder alone: SOURCE's frames (and, for region mode, the live pipeline's regions)
 //     are prepared first, then only RecordingWriter::write_frame is inside the callgrind
 //     measurement region (valgrind --tool=callgrind --collect-atstart=no; divide by N).
+//   bench_recording town OUT [--frames N]
+//     A target-free lossless recording over the procedural town of bench/town.hpp (issue 14's
+//     bench; compiled in only when that header is in bench/): 1920×1080 crops moving 64 px
+//     right and 16 px down per frame, σ 2 DN noise, level attitude, baro 110 m. `eval` on it
+//     measures the bytes of a harsh ground and the false fixes a codec adds (every valid fix
+//     there is false).
 //   bench_recording ffv1 SOURCE [--frames N]
 //     FFV1 settings (coder, context model, slices, keyframe interval) on SOURCE's frames:
 //     bytes/frame, encode and decode ms per frame at 1 and 2 decoder threads.
@@ -46,6 +52,10 @@
 #include "tvp/recording/files.hpp"
 #include "tvp/recording/frames.hpp"
 #include "tvp/recording/recording.hpp"
+#if __has_include("town.hpp")
+#include "town.hpp"
+#define TVP_BENCH_HAVE_TOWN 1
+#endif
 
 namespace {
 
@@ -329,6 +339,46 @@ int record(const std::string& src, const std::string& mode_name, const std::stri
   return 0;
 }
 
+int town(const std::string& out, int n) {
+#ifdef TVP_BENCH_HAVE_TOWN
+  constexpr int kW = 1920, kH = 1080, kStepX = 64, kStepY = 16;
+  constexpr double kNoiseDn = 2.0, kPxPerM = 12.0, kHeightM = 110.0;
+  constexpr std::int64_t kT0 = 1'000'000'000, kFrameNs = 33'333'333, kAttNs = 20'000'000;
+  const cv::Mat mosaic = tvp::bench::make_town(kW + kStepX * n, kH + kStepY * n, kPxPerM, 2024);
+  recording::RecordingWriter w(out, {recording::RecordingMode::ffv1_mkv, kW, kH, 30.0});
+  cv::RNG rng(7);
+  cv::Mat noise(kH, kW, CV_16S), frame16, frame;
+  std::vector<recording::TruthRow> truth;
+  for (int i = 0; i < n; ++i) {
+    mosaic(cv::Rect(kStepX * i, kStepY * i, kW, kH)).convertTo(frame16, CV_16S);
+    rng.fill(noise, cv::RNG::NORMAL, 0, kNoiseDn);
+    frame16 += noise;
+    frame16.convertTo(frame, CV_8U);
+    const std::int64_t t = kT0 + kFrameNs * i;
+    w.write_frame(frame, t);
+    recording::TruthRow r;
+    r.t_ns = t;
+    r.uav_ned_m = Eigen::Vector3d(0, 0, -kHeightM);
+    r.target_visible = false;
+    truth.push_back(r);
+  }
+  for (std::int64_t t = kT0 - 500'000'000; t <= kT0 + kFrameNs * n + 500'000'000; t += kAttNs) {
+    const AttitudeSample a{t, 0.0, 0.0, 0.0};
+    const HeightSample h{t, kHeightM};
+    w.telemetry().write(t, &a, (t / kAttNs) % 2 == 0 ? &h : nullptr);
+  }
+  w.write_config("[camera]\nwidth_px = 1920\nheight_px = 1080\n");
+  w.close();
+  recording::write_truth_csv((fs::path(out) / "truth.csv").string(), truth);
+  std::printf("%s: %d town frames (no target)\n", out.c_str(), n);
+  return 0;
+#else
+  (void)out;
+  (void)n;
+  throw std::runtime_error("built without bench/town.hpp (issue 14's procedural town)");
+#endif
+}
+
 int ffv1_sweep(const std::string& src, const std::string& work, int max_frames) {
   recording::RecordingReader reader(src);
   std::vector<cv::Mat> frames;
@@ -402,6 +452,10 @@ int main(int argc, char** argv) {
   rc->add_option("--mode", mode, "mode[:bitrate_kbps | :region_margin]")->capture_default_str();
   rc->add_option("--frames", frames, "frames to record");
   rc->add_option("--work", work, "scratch directory");
+  std::string town_out;
+  auto* tw = app.add_subcommand("town", "a target-free recording over bench/town.hpp's town");
+  tw->add_option("OUT", town_out)->required();
+  tw->add_option("--frames", frames, "frames");
   auto* ff = app.add_subcommand("ffv1", "FFV1 settings on a recording's frames");
   ff->add_option("SOURCE", rec)->required();
   ff->add_option("--frames", frames, "frames to use")->capture_default_str();
@@ -411,6 +465,7 @@ int main(int argc, char** argv) {
   try {
     if (*ev) return eval(sources, modes, work, frames);
     if (*de) return decode(rec, threads, prefetch, with_pipeline, frames);
+    if (*tw) return town(town_out, std::min(frames, 3000));
     if (*rc) return record(rec, mode, work, frames);
     if (*ff) return ffv1_sweep(rec, work, std::min(frames, 60));
   } catch (const std::exception& e) {

@@ -191,6 +191,25 @@ TEST(Regions, WriterDoesNotAllocatePerFrame) {
   w.close();
 }
 
+// The lossless and lossy libav writers: no C++ heap allocation per frame in our code (libav's
+// own packet buffers come from av_malloc, which this counter does not see; FFmpeg reuses
+// them from its pools).
+TEST(Modes, LibavWritersDoNotAllocatePerFrame) {
+  TempDir d;
+  const auto frames = scene_frames(4);
+  for (RecordingMode m : {RecordingMode::ffv1_mkv, RecordingMode::h264_mkv}) {
+    EncoderOptions enc;
+    enc.encoder = "software";
+    RecordingWriter w(d.sub(to_string(m)), {m, kW, kH, 30.0, enc});
+    w.write_frame(frames[0], t_of(0));
+    w.write_frame(frames[1], t_of(1));
+    const long before = tvp_test_allocation_count();
+    for (int i = 2; i < 60; ++i) w.write_frame(frames[i % 4], t_of(static_cast<std::size_t>(i)));
+    EXPECT_EQ(tvp_test_allocation_count() - before, 0) << to_string(m);
+    w.close();
+  }
+}
+
 // ------------------------------------------------------------------ decode threading
 TEST(Decoding, ThreadedDecodeIsInOrderAndIdenticalToSingleThreaded) {
   TempDir d;
