@@ -42,6 +42,10 @@ std::string prepare_dir(const std::string& dir) {
   if (ec) throw CsvError(dir + ": cannot create recording directory (" + ec.message() + ")");
   if (fs::exists(join(dir, RecordingLayout::frames_csv)))
     throw CsvError(dir + ": already holds a recording (frames.csv exists); choose an empty directory");
+  // Frames of another recording (without its frames.csv) are never overwritten either.
+  for (const char* name : {RecordingLayout::video_mkv, RecordingLayout::regions_file, RecordingLayout::frames_dir})
+    if (fs::exists(join(dir, name)))
+      throw CsvError(dir + ": already holds " + name + "; choose an empty directory");
   return dir;
 }
 

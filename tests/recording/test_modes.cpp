@@ -304,6 +304,16 @@ TEST(BadFiles, NotAVideoSaysSo) {
   EXPECT_NE(error_of([&] { FrameSource::open(r); }).find("bad magic"), std::string::npos);
 }
 
+TEST(BadFiles, WriterNeverOverwritesFramesOfAnotherRecording) {
+  TempDir d;
+  const std::string dir = d.sub("rec");
+  fs::create_directories(dir);
+  std::ofstream(dir + "/video.mkv") << "someone's video";
+  EXPECT_NE(error_of([&] { RecordingWriter w(dir, {RecordingMode::regions, kW, kH}); }).find("already holds video.mkv"),
+            std::string::npos);
+  EXPECT_EQ(std::ifstream(dir + "/video.mkv").get(), 's');
+}
+
 TEST(BadFiles, BothVideoAndRegionsIsAnError) {
   TempDir d;
   const auto frames = scene_frames(2);

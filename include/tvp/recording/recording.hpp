@@ -74,16 +74,12 @@ class RecordingReader {
 };
 
 struct RecordingWriterOptions {
-  RecordingWriterOptions() = default;
-  RecordingWriterOptions(RecordingMode mode, int width, int height, double rate_hz = 30.0, EncoderOptions enc = {})
-      : format(mode), width_px(width), height_px(height), fps(rate_hz), encoder(std::move(enc)) {}
-
   RecordingMode format = RecordingMode::ffv1_mkv;  ///< the recording mode
   int width_px = 0;
   int height_px = 0;
   double fps = 30.0;  ///< container metadata (and lossy rate control); the true times are in frames.csv
   /// Bitrate, keyframe interval, encoder selection, region margin (RecordingParams::encoder_options()).
-  EncoderOptions encoder;
+  EncoderOptions encoder{};
 };
 
 /// Writes a recording directory: frames + frames.csv as they come, telemetry.csv through
