@@ -101,17 +101,24 @@ RecordingWriter::RecordingWriter(const std::string& dir, const RecordingWriterOp
       mode_(options.format),
       sink_(FrameSink::open(options.format, join(dir, frames_file_name(options.format)), options.width_px,
                             options.height_px, options.fps, options.encoder)),
-      frames_csv_(join(dir, RecordingLayout::frames_csv), {"index", "t_ns"}),
-      telemetry_(join(dir, RecordingLayout::telemetry_csv)) {}
+      frames_csv_(join(dir, RecordingLayout::frames_csv),
+                  options.utc_column ? std::vector<std::string>{"index", "t_ns", "utc_ns"}
+                                     : std::vector<std::string>{"index", "t_ns"}),
+      telemetry_(join(dir, RecordingLayout::telemetry_csv)),
+      utc_column_(options.utc_column) {}
 
-void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns) { write_frame(grey, t_ns, cv::Rect()); }
+void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns, std::optional<std::int64_t> utc_ns) {
+  write_frame(grey, t_ns, cv::Rect(), utc_ns);
+}
 
-void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns, const cv::Rect& search_region) {
+void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns, const cv::Rect& search_region,
+                                  std::optional<std::int64_t> utc_ns) {
   if (index_ > 0 && t_ns <= last_t_ns_)
     throw CsvError(frames_csv_.path() + ": frame " + std::to_string(index_) + " t_ns " + std::to_string(t_ns) +
                    " not after the previous frame's " + std::to_string(last_t_ns_));
   sink_->write(grey, search_region);
   frames_csv_.integer(index_).integer(t_ns);
+  if (utc_column_) utc_ns ? frames_csv_.integer(*utc_ns) : frames_csv_.empty();
   frames_csv_.end_row();
   ++index_;
   last_t_ns_ = t_ns;

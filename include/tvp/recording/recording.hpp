@@ -80,6 +80,8 @@ struct RecordingWriterOptions {
   double fps = 30.0;  ///< container metadata (and lossy rate control); the true times are in frames.csv
   /// Bitrate, keyframe interval, encoder selection, region margin (RecordingParams::encoder_options()).
   EncoderOptions encoder{};
+  /// frames.csv gets the utc_ns column (each frame's UTC as the recorder knew it).
+  bool utc_column = false;
 };
 
 /// Writes a recording directory: frames + frames.csv as they come, telemetry.csv through
@@ -89,13 +91,15 @@ class RecordingWriter {
  public:
   RecordingWriter(const std::string& dir, const RecordingWriterOptions& options);
   /// Throws CsvError when t_ns does not increase or the frame has the wrong size/type.
+  /// utc_ns goes into the utc_ns column (empty cell when nullopt; ignored without the column).
   /// In region mode a frame without its search region stores no pixels (unless a full
   /// frame is due): use the overload below.
-  void write_frame(const cv::Mat& grey, std::int64_t t_ns);
+  void write_frame(const cv::Mat& grey, std::int64_t t_ns, std::optional<std::int64_t> utc_ns = std::nullopt);
   /// search_region: the region the detector searched in this frame (Detection::search_region,
   /// full-resolution pixels; empty when the detector did not run). Only region mode uses it.
   /// Does not allocate in steady state.
-  void write_frame(const cv::Mat& grey, std::int64_t t_ns, const cv::Rect& search_region);
+  void write_frame(const cv::Mat& grey, std::int64_t t_ns, const cv::Rect& search_region,
+                   std::optional<std::int64_t> utc_ns = std::nullopt);
   /// The writer's own cost: bytes, wall and CPU time of encoding and writing the frames.
   const SinkStats& stats() const noexcept { return sink_->stats(); }
   /// The encoder in use ("ffv1", "libx264", "h264_v4l2m2m", "regions/zstd", "png").
@@ -115,6 +119,7 @@ class RecordingWriter {
   TelemetryCsvWriter telemetry_;
   std::int64_t index_ = 0;
   std::int64_t last_t_ns_ = 0;
+  bool utc_column_ = false;
 };
 
 }  // namespace tvp::recording
