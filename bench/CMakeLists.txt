@@ -1,3 +1,6 @@
+# The recording modes' evaluation (issue 13): self-contained, in its own folder.
+add_subdirectory(recording)
+
 # Cost and speed measurements of the detector (not tests: nothing here is registered with
 # CTest). bench/measure-cost.sh runs them natively under callgrind and for aarch64 under
 # qemu-aarch64 with the instruction-count plugin bench/insn_count.c (a host plugin the
