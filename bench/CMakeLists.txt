@@ -50,3 +50,18 @@ add_test(NAME eval_detector_fast
          COMMAND eval_detector --width-px 960 --height-px 540 --max-size-px 300
                  --frames 40 --no-target-frames 20 --landing-frames 90 --check)
 set_tests_properties(eval_detector_fast PROPERTIES LABELS "slow;eval" TIMEOUT 180)
+
+# The recording modes' evaluation (issue 13): self-contained, in its own folder.
+add_subdirectory(recording)
+
+# Cost and speed measurements of the detector (not tests: not registered with CTest).
+# bench/measure-cost.sh runs them natively under callgrind and for aarch64 under
+# qemu-aarch64 with the instruction-count plugin bench/insn_count.c (a host plugin the
+# script builds with the host's compiler, also in a cross build).
+add_executable(bench_detect_cost detect_cost.cpp)
+target_link_libraries(bench_detect_cost PRIVATE tvp::detector opencv_imgproc tvp_test_common)
+tvp_target_warnings(bench_detect_cost)
+
+add_executable(bench_detect_stream detect_stream.cpp)
+target_link_libraries(bench_detect_stream PRIVATE tvp::detector tvp::recording opencv_imgcodecs)
+tvp_target_warnings(bench_detect_stream)

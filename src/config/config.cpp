@@ -29,6 +29,8 @@ void for_each_section(Config& cfg, F&& f) {
   f("smoothing", cfg.smoothing);
   f("uncertainty", cfg.uncertainty);
   f("outputs", cfg.outputs);
+  f("capture", cfg.capture);
+  f("recording", cfg.recording);
 }
 
 /// A visitor that only collects the nested sections' names ("outputs.nmea").
@@ -64,14 +66,50 @@ std::string joined(const std::vector<std::string>& names) {
   return list;
 }
 
-/// One section onto its stage's struct: the stage's keys, then nothing else, then the
-/// stage's own validate() (whose message gets the file, line and key).
+/// A stage's validate() as the reader expects it: throwing tvp::ParamError. The capture and
+/// recording stages return their first problem as a value instead (their device and writer
+/// code calls validate() too, where a ParamError would be out of place).
 template <class P>
-void read_section(const TomlContext& ctx, const toml::table& root, const char* name, P& params) {
+void validate_stage(const P& params) {
+  if constexpr (requires { validate(params)->key; }) {
+    if (const auto e = validate(params)) throw ParamError(e->key, e->message);
+  } else {
+    validate(params);
+  }
+}
+
+/// [capture]: the frame size 0 x 0 is [camera]'s, any other must agree with it (the
+/// pipeline's camera model is for one image size); a relative file-source device is
+/// relative to the configuration's folder. Before the stage's validate(), which then sees
+/// the size the frames will have.
+void resolve_capture(const TomlContext& ctx, const TomlSection& s, const geometry::Intrinsics& camera,
+                     capture::CaptureParams& c) {
+  if (c.width_px == 0 && c.height_px == 0) {
+    c.width_px = camera.width_px;
+    c.height_px = camera.height_px;
+  } else if (c.width_px != camera.width_px || c.height_px != camera.height_px) {
+    const char* key = c.width_px != camera.width_px ? "width_px" : "height_px";
+    s.fail(key, s.node(key),
+           std::to_string(c.width_px) + "x" + std::to_string(c.height_px) + " disagrees with [camera] " +
+               std::to_string(camera.width_px) + "x" + std::to_string(camera.height_px) +
+               " (set both, or leave [capture] width_px/height_px at 0)");
+  }
+  if (c.source == capture::SourceKind::file && !c.device.empty()) {
+    const std::filesystem::path p(c.device);
+    if (p.is_relative() && !ctx.base_dir.empty()) c.device = (std::filesystem::path(ctx.base_dir) / p).string();
+  }
+}
+
+/// One section onto its stage's struct: the stage's keys, then nothing else, then what
+/// the section takes from the others (resolve), then the stage's own validate() (whose
+/// message gets the file, line and key).
+template <class P, class Resolve>
+void read_section(const TomlContext& ctx, const toml::table& root, const char* name, P& params, Resolve&& resolve) {
   TomlSection s(ctx, &root, name);
   visit_params(s, params);
   s.finish();
-  s.check([&] { validate(params); });
+  resolve(s);
+  s.check([&] { validate_stage(params); });
 }
 
 /// [camera] names a calibration file relative to the configuration's folder, or gives the
@@ -136,9 +174,15 @@ Config from_table(TomlContext& ctx, toml::table& root, const std::vector<Overrid
   }
   Config cfg = defaults();
   cfg.path = ctx.name;
+  // [capture] width_px/height_px: 0 (the key's default) = [camera]'s, filled in when read.
+  cfg.capture.width_px = 0;
+  cfg.capture.height_px = 0;
   for_each_section(cfg, [&](const char* name, auto& params) {
-    read_section(ctx, root, name, params);
-    if constexpr (std::is_same_v<std::decay_t<decltype(params)>, geometry::CameraConfig>) {
+    using P = std::decay_t<decltype(params)>;
+    read_section(ctx, root, name, params, [&](const TomlSection& s) {
+      if constexpr (std::is_same_v<P, capture::CaptureParams>) resolve_capture(ctx, s, cfg.camera.intrinsics, params);
+    });
+    if constexpr (std::is_same_v<P, geometry::CameraConfig>) {
       resolve_camera(ctx, root, params);
     }
   });
@@ -187,6 +231,8 @@ Config defaults() {
   Config cfg;
   cfg.camera.intrinsics = geometry::CameraModel::from_config(cfg.camera, "").intrinsics();
   cfg.detector.fx_px = cfg.camera.intrinsics.fx_px;
+  cfg.capture.width_px = cfg.camera.width_px;
+  cfg.capture.height_px = cfg.camera.height_px;
   return cfg;
 }
 
@@ -202,7 +248,8 @@ std::string to_toml(const Config& cfg, const std::vector<std::string>& sections)
       if (wanted != name) return;
       TomlWriter w(name);
       visit_params(w, params);
-      out += (out.empty() ? "" : "\n") + w.str();
+      if (!out.empty()) out += "\n";
+      out += w.str();
     });
   }
   return out;

@@ -156,9 +156,21 @@ void TomlSection::fail_param(const ParamError& e) const {
     key = key.substr(dot + 1);
   }
   const toml::node* n = tbl == nullptr || key.empty() ? nullptr : tbl->get(key);
-  // A rule between keys may name one the file leaves at its default: point at the section.
+  // A rule between keys may name one the file leaves at its default: point at a related
+  // key the file sets (same table), else at the section.
+  std::string shown(key);
+  if (n == nullptr && tbl != nullptr) {
+    for (const std::string& r : e.related()) {
+      const std::string_view rk = std::string_view(r).substr(r.rfind('.') == std::string::npos ? 0 : r.rfind('.') + 1);
+      if (const toml::node* rn = tbl->get(rk)) {
+        n = rn;
+        shown = rk;
+        break;
+      }
+    }
+  }
   if (n == nullptr) n = tbl;
-  throw ConfigError(ctx_.where(section, key, n) + e.message());
+  throw ConfigError(ctx_.where(section, shown, n) + e.message());
 }
 
 void TomlSection::finish() const {
@@ -206,6 +218,15 @@ void TomlWriter::text(const char* key, const std::string& value) {
 
 void TomlWriter::duration_ms(const char* key, std::int64_t ns, const Range& allowed_ms) {
   number(key, static_cast<double>(ns) / kNsPerMs, allowed_ms);
+}
+
+std::string TomlWriter::str() const { return "[" + name_ + "]\n" + body_ + nested_; }
+
+std::string TomlWriter::nested_name(const char* key) const { return name_ + "." + key; }
+
+void TomlWriter::append_nested(const TomlWriter& sub) {
+  nested_ += "\n";
+  nested_ += sub.str();
 }
 
 }  // namespace tvp::config

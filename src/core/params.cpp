@@ -44,11 +44,17 @@ std::string choices_text(std::span<const std::string_view> names) {
   return s;
 }
 
-ParamError::ParamError(std::string key, std::string message)
-    : std::invalid_argument(key + ": " + message), key_(std::move(key)), message_(std::move(message)) {}
+ParamError::ParamError(std::string key, std::string message, std::vector<std::string> related)
+    : std::invalid_argument(key + ": " + message),
+      key_(std::move(key)),
+      message_(std::move(message)),
+      related_(std::move(related)) {}
 
 ParamError ParamError::within(std::string_view prefix) const {
-  return ParamError(std::string(prefix) + "." + key_, message_);
+  std::vector<std::string> related;
+  related.reserve(related_.size());
+  for (const std::string& r : related_) related.push_back(std::string(prefix) + "." + r);
+  return ParamError(std::string(prefix) + "." + key_, message_, std::move(related));
 }
 
 void ParamChecker::number(const char* key, double v, const Range& allowed) const {

@@ -1,6 +1,6 @@
-tvp_add_test(test_link_nmea SOURCES test_nmea.cpp DEPS tvp::link)
+tvp_add_test(test_link_nmea SOURCES test_nmea.cpp DEPS tvp::link tvp_test_fc_oracles)
 tvp_add_test(test_link_time_sync SOURCES test_time_sync.cpp DEPS tvp::link)
-tvp_add_test(test_link_mavlink SOURCES test_mavlink.cpp DEPS tvp::link)
+tvp_add_test(test_link_mavlink SOURCES test_mavlink.cpp DEPS tvp::link tvp_test_fc_oracles)
 tvp_add_test(test_link_stream_requester SOURCES test_stream_requester.cpp DEPS tvp::link)
 tvp_add_test(test_link_rate_gate SOURCES test_rate_gate.cpp DEPS tvp::link)
 
@@ -18,8 +18,19 @@ tvp_target_warnings(tvp_link_mavlink_peer)
 add_dependencies(tvp_link_mavlink_peer tvp_mavlink_python)
 add_test(NAME link_pymavlink_peer
   COMMAND ${TVP_MAVLINK_PYTHON_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/pymavlink_peer.py $<TARGET_FILE:tvp_link_mavlink_peer>)
-set_tests_properties(link_pymavlink_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS peer)
+# "host": the host's python starts our peer program itself (no emulator in between), so
+# the aarch64 test run (tools/ci-aarch64.sh) leaves it out.
+set_tests_properties(link_pymavlink_peer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "peer;host")
 
 if(TVP_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# Our models of the flight controllers' parsers (PX4 GPSDriverNMEA, ArduPilot AP_GPS_NMEA and
+# AP_GPS_MAV), used by the link, output, replay and golden tests.
+add_library(tvp_test_fc_oracles STATIC fc_oracles.cpp)
+target_include_directories(tvp_test_fc_oracles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tvp_test_fc_oracles PRIVATE tvp_mavlink_headers)
+tvp_target_warnings(tvp_test_fc_oracles)
+tvp_add_test(link_fc_oracles_test SOURCES test_fc_oracles.cpp DEPS tvp::link tvp_test_fc_oracles)
+tvp_add_test(link_utc_time_test SOURCES test_utc_time.cpp DEPS tvp::link)

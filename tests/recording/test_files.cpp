@@ -94,10 +94,37 @@ TEST(Csv, TableToleratesCrlfSpacesAndBlankLines) {
   EXPECT_EQ(moved.cell(0, 0), "1");
 }
 
+TEST(Frames, OptionalUtcColumnRoundTrips) {
+  TempDir d;
+  std::vector<FrameRow> rows;
+  for (int i = 0; i < 5; ++i)
+    rows.push_back({i, 1'000'000'000 + i * 33'333'333LL,
+                    i == 1 ? std::nullopt : std::optional<std::int64_t>(1'717'236'000'000'000'000 + i * 33'333'333LL)});
+  write_frames_csv(d.file("u.csv"), rows);
+  const auto back = read_frames_csv(d.file("u.csv"));
+  ASSERT_EQ(back.size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(back[i].utc_ns, rows[i].utc_ns) << i;
+  // Without any UTC the file keeps the two conventional columns.
+  for (auto& r : rows) r.utc_ns.reset();
+  write_frames_csv(d.file("n.csv"), rows);
+  std::ifstream in(d.file("n.csv"));
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "index,t_ns");
+  // A UTC before 1970 is an error naming the file and column.
+  std::ofstream(d.file("bad.csv")) << "index,t_ns,utc_ns\n0,100,-5\n";
+  try {
+    read_frames_csv(d.file("bad.csv"));
+    FAIL() << "expected an error";
+  } catch (const CsvError& e) {
+    EXPECT_NE(std::string(e.what()).find("utc_ns"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Frames, RoundTripIsByteIdentical) {
   TempDir d;
   std::vector<FrameRow> rows;
-  for (int i = 0; i < 50; ++i) rows.push_back({i, 1'000'000'000 + i * 33'333'333LL + (i % 3)});
+  for (int i = 0; i < 50; ++i) rows.push_back({i, 1'000'000'000 + i * 33'333'333LL + (i % 3), std::nullopt});
   write_frames_csv(d.file("a.csv"), rows);
   const auto back = read_frames_csv(d.file("a.csv"));
   ASSERT_EQ(back.size(), rows.size());
@@ -171,6 +198,44 @@ TEST(Telemetry, ValidationErrors) {
   ASSERT_EQ(log.attitude.size(), 1u);
   ASSERT_EQ(log.height.size(), 1u);
   EXPECT_DOUBLE_EQ(log.height[0].height_m, 7.5);
+}
+
+TEST(Telemetry, ValuesOutsideThePhysicalRangeAreErrorsNotWrappedOrKept) {
+  TempDir d;
+  const std::string p = d.file("telemetry.csv");
+  const std::string head = "t_ns,roll_deg,pitch_deg,yaw_deg,baro_alt_m\n10,0,0,0,5\n";
+  spit(p, head + "20,720,0,0,\n");  // would wrap silently to 0°
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'roll_deg' (2)", "720.000", "[-180, 180]"});
+  spit(p, head + "20,1e308,0,0,\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'roll_deg' (2)", "outside"});
+  spit(p, head + "20,0,95,0,\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'pitch_deg' (3)", "[-90, 90]"});
+  spit(p, head + "20,0,0,400,\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'yaw_deg' (4)"});
+  spit(p, head + "20,,,,1e308\n");
+  expect_error([&] { read_telemetry_csv(p); }, {p + ":3", "column 'baro_alt_m' (5)", "metres"});
+  // The limits themselves are valid (a compass yaw of 359°, pitch straight down).
+  spit(p, head + "20,-180,-90,359,19999\n");
+  const auto log = read_telemetry_csv(p);
+  ASSERT_EQ(log.attitude.size(), 2u);
+  EXPECT_DOUBLE_EQ(log.height.back().height_m, 19999.0);
+}
+
+TEST(Csv, MessagesNameTheRealProblem) {
+  TempDir d;
+  // A UTF-8 byte-order mark (spreadsheets write one) belongs to no column name.
+  const std::string frames = d.file("frames.csv");
+  spit(frames, "\xEF\xBB\xBFindex,t_ns\n0,100\n1,200\n");
+  const auto rows = read_frames_csv(frames);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].t_ns, 200);
+  // Only a header: the frames file is what is empty, not the video.
+  spit(frames, "index,t_ns\n");
+  expect_error([&] { read_frames_csv(frames); }, {frames, "no frame rows"});
+  // A directory where a CSV file is expected.
+  const std::string dir = d.file("telemetry.csv");
+  fs::create_directories(dir);
+  expect_error([&] { read_telemetry_csv(dir); }, {dir, "is a directory"});
 }
 
 TEST(Truth, RoundTripWithOptionalColumns) {

@@ -12,20 +12,28 @@
 #include <string>
 #include <vector>
 
+#include "tvp/capture/params.hpp"
 #include "tvp/config/config_error.hpp"
 #include "tvp/output/fix_outputs.hpp"
 #include "tvp/pipeline/pipeline.hpp"
+#include "tvp/recording/params.hpp"
 
 namespace tvp::config {
 
 /// A whole configuration: the pipeline's sections ([camera] [mount] [target] [survey]
-/// [detector] [telemetry] [height] [smoothing] [uncertainty]) and the flight-controller
-/// outputs. camera.intrinsics and camera.resolved_calibration_path are filled by the
+/// [detector] [telemetry] [height] [smoothing] [uncertainty]), the flight-controller
+/// outputs, the frame source and the recording format. camera.intrinsics and camera.resolved_calibration_path are filled by the
 /// loader; detector.fx_px is the camera's (eq. 6 compares sizes with heights through it).
 struct Config : pipeline::PipelineConfig {
   std::string path;  ///< the file it came from ("" when built from defaults)
   /// [outputs], [outputs.nmea], [outputs.mavlink]: what the flight controller is sent.
   output::OutputsConfig outputs;
+  /// [capture]: the frame source. width_px/height_px are always filled in (from [camera]
+  /// when the section leaves them 0) and agree with [camera]; a relative file-source
+  /// device is resolved against the config file's folder.
+  capture::CaptureParams capture;
+  /// [recording]: the format the daemon records its frames in (tvp/recording/params.hpp).
+  recording::RecordingParams recording;
 };
 
 /// One `--set section.key=value` override; value is parsed as a TOML value

@@ -166,16 +166,20 @@ class TomlWriter {
   void duration_ms(const char* key, std::int64_t ns, const Range& allowed_ms);
   template <class F>
   void section(const char* key, F&& fn) {
-    TomlWriter sub(name_ + "." + key);
+    TomlWriter sub(nested_name(key));
     fn(sub);
-    nested_ += "\n" + sub.str();
+    append_nested(sub);
   }
 
   /// The section's text, ending in a newline.
-  std::string str() const { return "[" + name_ + "]\n" + body_ + nested_; }
+  std::string str() const;
 
  private:
   void line(const char* key, const std::string& value) { body_ += std::string(key) + " = " + value + "\n"; }
+  // Out of line: inlined into every section's instantiation, GCC 12 misreads the string
+  // concatenations (-Werror=restrict false positive).
+  std::string nested_name(const char* key) const;
+  void append_nested(const TomlWriter& sub);
 
   std::string name_;
   std::string body_;

@@ -31,6 +31,7 @@
 #include <string>
 #include <span>
 #include <string_view>
+#include <vector>
 
 namespace tvp {
 
@@ -84,18 +85,22 @@ std::string choices_text(std::span<const std::string_view> names);
 
 /// A parameter that is not allowed. key() names it as the configuration does (a key of
 /// the stage's section; "nmea.rate_hz" for a nested one), message() says what was
-/// expected and what was given; what() is "key: message".
+/// expected and what was given; what() is "key: message". A rule between keys names the
+/// others in related() (same table as key()): when the file leaves key() at its default,
+/// the configuration points at the first related key the file sets instead.
 class ParamError : public std::invalid_argument {
  public:
-  ParamError(std::string key, std::string message);
+  ParamError(std::string key, std::string message, std::vector<std::string> related = {});
   const std::string& key() const noexcept { return key_; }
   const std::string& message() const noexcept { return message_; }
-  /// The same error one section further out: key "prefix.key".
+  const std::vector<std::string>& related() const noexcept { return related_; }
+  /// The same error one section further out: key "prefix.key" (and the related keys).
   ParamError within(std::string_view prefix) const;
 
  private:
   std::string key_;
   std::string message_;
+  std::vector<std::string> related_;
 };
 
 /// A visitor that ignores every key: derive from it and define only the methods you need

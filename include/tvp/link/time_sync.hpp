@@ -64,7 +64,7 @@ class TimeSync {
   };
   void reset();
   void recompute();
-  bool is_jump(std::int64_t sample_offset_ns, std::int64_t fc_ns);
+  bool is_jump(std::int64_t sample_offset_ns, std::int64_t fc_ns, bool one_way);
 
   TimeSyncConfig config_;
   std::array<RoundTrip, kWindow> rt_{};
@@ -78,24 +78,6 @@ class TimeSync {
   std::optional<std::int64_t> last_fc_ns_;
   int jump_count_ = 0;
   int resets_ = 0;
-};
-
-/// UTC from the FC's SYSTEM_TIME (which carries Unix time and its boot time): keeps
-/// utc − mono so that any monotonic time can be labelled with UTC for NMEA/GPS time.
-class UtcClock {
- public:
-  /// unix_ns: FC's Unix time; mono_ns: the same instant on our clock (mapped with TimeSync).
-  void update(std::int64_t unix_ns, std::int64_t mono_ns) noexcept {
-    utc_minus_mono_ns_ = unix_ns - mono_ns;
-  }
-  [[nodiscard]] std::optional<std::int64_t> utc_ns(std::int64_t mono_ns) const noexcept {
-    if (!utc_minus_mono_ns_) return std::nullopt;
-    return mono_ns + *utc_minus_mono_ns_;
-  }
-  void invalidate() noexcept { utc_minus_mono_ns_.reset(); }
-
- private:
-  std::optional<std::int64_t> utc_minus_mono_ns_;
 };
 
 }  // namespace tvp::link

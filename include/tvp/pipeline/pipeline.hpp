@@ -76,8 +76,9 @@ class Pipeline {
   /// detector parameter the detector rejects).
   explicit Pipeline(const PipelineConfig& cfg);
 
-  void push(const AttitudeSample& sample) { telemetry_.push(sample); }
-  void push(const HeightSample& sample) { telemetry_.push(sample); }
+  /// False when the sample is implausible and was dropped (TelemetryBuffer::push).
+  bool push(const AttitudeSample& sample) { return telemetry_.push(sample); }
+  bool push(const HeightSample& sample) { return telemetry_.push(sample); }
 
   /// grey: CV_8UC1 frame of the configured size (check accepts() where frames enter);
   /// t_ns: its exposure midpoint. Frames in time order. Never throws: every problem of a
