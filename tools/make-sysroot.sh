@@ -47,8 +47,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   libsystemd-dev libcamera-dev libapriltag-dev
-  # libavformat-dev libavcodec-dev libavutil-dev libzstd-dev (src/recording) come with
-  # libopencv-dev's dependencies; they are not listed so that the cache key stays the same.
+  # Recordings (src/recording): FFmpeg's libraries and zstd, as in install-deps.sh.
+  libavformat-dev libavcodec-dev libavutil-dev libzstd-dev
 )
 
 # Bump when the post-processing below changes, so cached sysroots are rebuilt.
