@@ -31,12 +31,10 @@ endif()
 
 # Recordings and video files, through tvp::recording (OpenCV); its own target keeps the
 # interface OpenCV-free.
-if(TARGET tvp::recording)
-  tvp_add_library(capture_file
-    SOURCES file/file_device.cpp
-    PUBLIC_DEPS tvp::capture
-    PRIVATE_DEPS tvp::recording opencv_core)
-endif()
+tvp_add_library(capture_file
+  SOURCES file/file_device.cpp
+  PUBLIC_DEPS tvp::capture
+  PRIVATE_DEPS tvp::recording opencv_core)
 
 # open_source(): the one entry point that picks a backend from CaptureParams::source.
 tvp_add_library(capture_open

@@ -7,17 +7,15 @@ target_include_directories(test_capture_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 
 tvp_add_test(test_capture_luma SOURCES test_luma.cpp DEPS tvp::capture opencv_core opencv_imgproc)
 
-if(TARGET tvp::capture_file)
-  tvp_add_test(test_capture_file SOURCES test_file_source.cpp DEPS tvp::capture_file tvp::recording opencv_core)
-  target_include_directories(test_capture_file PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  # Instruction count per frame of the file backend (valgrind's header; not a test).
-  find_path(TVP_CALLGRIND_INCLUDE valgrind/callgrind.h)
-  if(TVP_CALLGRIND_INCLUDE)
-    add_executable(callgrind_file_source callgrind_file_source.cpp)
-    target_include_directories(callgrind_file_source SYSTEM PRIVATE ${TVP_CALLGRIND_INCLUDE})
-    target_link_libraries(callgrind_file_source PRIVATE tvp::capture_file)
-    tvp_target_warnings(callgrind_file_source)
-  endif()
+tvp_add_test(test_capture_file SOURCES test_file_source.cpp DEPS tvp::capture_file tvp::recording opencv_core)
+target_include_directories(test_capture_file PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Instruction count per frame of the file backend (valgrind's header; not a test).
+find_path(TVP_CALLGRIND_INCLUDE valgrind/callgrind.h)
+if(TVP_CALLGRIND_INCLUDE)
+  add_executable(callgrind_file_source callgrind_file_source.cpp)
+  target_include_directories(callgrind_file_source SYSTEM PRIVATE ${TVP_CALLGRIND_INCLUDE})
+  target_link_libraries(callgrind_file_source PRIVATE tvp::capture_file)
+  tvp_target_warnings(callgrind_file_source)
 endif()
 
 if(TVP_BUILD_BENCHMARKS)
@@ -60,8 +58,6 @@ if(TARGET tvp::capture_v4l2)
   tvp_target_warnings(vivid_bench)
 endif()
 
-if(TARGET tvp-capture)
-  tvp_add_test(test_tvp_capture_cli SOURCES test_tvp_capture_cli.cpp DEPS tvp::recording tvp::config opencv_core)
-  target_compile_definitions(test_tvp_capture_cli PRIVATE TVP_CAPTURE_CLI="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-capture>")
-  add_dependencies(test_tvp_capture_cli tvp-capture)
-endif()
+tvp_add_test(test_tvp_capture_cli SOURCES test_tvp_capture_cli.cpp DEPS tvp::recording tvp::config opencv_core)
+target_compile_definitions(test_tvp_capture_cli PRIVATE TVP_CAPTURE_CLI="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-capture>")
+add_dependencies(test_tvp_capture_cli tvp-capture)
