@@ -2,7 +2,7 @@
 # backend, so that a program links only the backends it uses (src/capture/README.md).
 tvp_add_library(capture
   SOURCES luma.cpp timestamp.cpp log.cpp params.cpp handoff.cpp source.cpp
-  PUBLIC_DEPS Threads::Threads)
+  PUBLIC_DEPS tvp::core Threads::Threads)
 
 # V4L2 (Linux uAPI headers only).
 include(CheckIncludeFileCXX)

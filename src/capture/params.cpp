@@ -51,48 +51,47 @@ std::string CaptureParams::device_or_default() const {
   return {};
 }
 
-std::optional<ParamError> validate(const CaptureParams& p) {
-  auto err = [](const char* key, std::string msg) { return ParamError{key, std::move(msg)}; };
+void validate(const CaptureParams& p) {
+  auto err = [](const char* key, std::string msg) { return tvp::ParamError(key, std::move(msg)); };
   if (p.source == SourceKind::file && p.device.empty())
-    return err("device", "a file source needs a recording directory or a video file");
+    throw err("device", "a file source needs a recording directory or a video file");
   if (p.source == SourceKind::file && p.pixel_format != PixelFormat::auto_select &&
       p.pixel_format != PixelFormat::grey)
-    return err("pixel_format", "a file source delivers grey frames; expected \"auto\" or \"grey\", got \"" +
+    throw err("pixel_format", "a file source delivers grey frames; expected \"auto\" or \"grey\", got \"" +
                                    std::string(to_string(p.pixel_format)) + "\"");
   if ((p.width_px == 0) != (p.height_px == 0))
-    return err(p.width_px == 0 ? "width_px" : "height_px", "width_px and height_px are set together (or both 0)");
-  if (p.width_px < 0) return err("width_px", "expected >= 0, got " + std::to_string(p.width_px));
-  if (p.height_px < 0) return err("height_px", "expected >= 0, got " + std::to_string(p.height_px));
+    throw err(p.width_px == 0 ? "width_px" : "height_px", "width_px and height_px are set together (or both 0)");
+  if (p.width_px < 0) throw err("width_px", "expected >= 0, got " + std::to_string(p.width_px));
+  if (p.height_px < 0) throw err("height_px", "expected >= 0, got " + std::to_string(p.height_px));
   if (p.width_px % 2 != 0 && (p.pixel_format == PixelFormat::yuyv || p.pixel_format == PixelFormat::uyvy ||
                               p.pixel_format == PixelFormat::nv12 || p.pixel_format == PixelFormat::nv16 ||
                               p.pixel_format == PixelFormat::yuv420))
-    return err("width_px", "chroma-subsampled formats need an even width, got " + std::to_string(p.width_px));
+    throw err("width_px", "chroma-subsampled formats need an even width, got " + std::to_string(p.width_px));
   if (!std::isfinite(p.fps) || p.fps < 0.0 || p.fps > kMaxFps)
-    return err("fps", "expected a rate in [0, " + num(kMaxFps) + "] Hz (0 = the device's), got " + num(p.fps));
+    throw err("fps", "expected a rate in [0, " + num(kMaxFps) + "] Hz (0 = the device's), got " + num(p.fps));
   const double frame_us = p.fps > 0.0 ? kUsPerS / p.fps : 0.0;
-  if (p.exposure_us < 0) return err("exposure_us", "expected >= 0 (0 = automatic), got " + std::to_string(p.exposure_us));
+  if (p.exposure_us < 0) throw err("exposure_us", "expected >= 0 (0 = automatic), got " + std::to_string(p.exposure_us));
   if (p.max_exposure_us < 0)
-    return err("max_exposure_us", "expected >= 0 (0 = no limit), got " + std::to_string(p.max_exposure_us));
+    throw err("max_exposure_us", "expected >= 0 (0 = no limit), got " + std::to_string(p.max_exposure_us));
   if (p.exposure_us > 0 && p.max_exposure_us > 0 && p.exposure_us > p.max_exposure_us)
-    return err("exposure_us", std::to_string(p.exposure_us) + " exceeds max_exposure_us " +
+    throw err("exposure_us", std::to_string(p.exposure_us) + " exceeds max_exposure_us " +
                                   std::to_string(p.max_exposure_us));
   if (p.exposure_us > 0 && frame_us > 0.0 && p.exposure_us > frame_us)
-    return err("exposure_us", std::to_string(p.exposure_us) + " µs is longer than one frame at " + num(p.fps) +
+    throw err("exposure_us", std::to_string(p.exposure_us) + " µs is longer than one frame at " + num(p.fps) +
                                   " Hz (" + num(std::floor(frame_us)) + " µs)");
-  if (!std::isfinite(p.gain) || p.gain < 0.0) return err("gain", "expected >= 0 (0 = automatic), got " + num(p.gain));
+  if (!std::isfinite(p.gain) || p.gain < 0.0) throw err("gain", "expected >= 0 (0 = automatic), got " + num(p.gain));
   if (p.buffers < kMinBuffers || p.buffers > kMaxBuffers)
-    return err("buffers", "expected " + std::to_string(kMinBuffers) + " to " + std::to_string(kMaxBuffers) +
+    throw err("buffers", "expected " + std::to_string(kMinBuffers) + " to " + std::to_string(kMaxBuffers) +
                               " (one being filled, one in the hand-off, one with the consumer, one spare), got " +
                               std::to_string(p.buffers));
-  if (p.stall_timeout_ms <= 0) return err("stall_timeout_ms", "expected > 0, got " + std::to_string(p.stall_timeout_ms));
+  if (p.stall_timeout_ms <= 0) throw err("stall_timeout_ms", "expected > 0, got " + std::to_string(p.stall_timeout_ms));
   if (frame_us > 0.0 && p.stall_timeout_ms * 1000.0 < kStallMinFrames * frame_us)
-    return err("stall_timeout_ms", std::to_string(p.stall_timeout_ms) + " ms is shorter than " +
+    throw err("stall_timeout_ms", std::to_string(p.stall_timeout_ms) + " ms is shorter than " +
                                        std::to_string(kStallMinFrames) + " frames at " + num(p.fps) + " Hz");
-  if (p.readout_us < 0) return err("readout_us", "expected >= 0, got " + std::to_string(p.readout_us));
+  if (p.readout_us < 0) throw err("readout_us", "expected >= 0, got " + std::to_string(p.readout_us));
   if (frame_us > 0.0 && p.readout_us >= frame_us)
-    return err("readout_us", std::to_string(p.readout_us) + " µs is not shorter than one frame at " + num(p.fps) +
+    throw err("readout_us", std::to_string(p.readout_us) + " µs is not shorter than one frame at " + num(p.fps) +
                                  " Hz");
-  return std::nullopt;
 }
 
 }  // namespace tvp::capture

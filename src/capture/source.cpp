@@ -356,7 +356,11 @@ std::unique_ptr<FrameSource> make_direct_source(std::unique_ptr<Device> device, 
 }
 
 void require_valid(const CaptureParams& params) {
-  if (const auto e = validate(params)) throw CaptureError("capture: " + e->key + ": " + e->message);
+  try {
+    validate(params);
+  } catch (const tvp::ParamError& e) {
+    throw CaptureError("capture: " + e.key() + ": " + e.message());
+  }
 }
 
 SourceOptions source_options(const CaptureParams& params) {

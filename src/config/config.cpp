@@ -66,18 +66,6 @@ std::string joined(const std::vector<std::string>& names) {
   return list;
 }
 
-/// A stage's validate() as the reader expects it: throwing tvp::ParamError. The capture and
-/// recording stages return their first problem as a value instead (their device and writer
-/// code calls validate() too, where a ParamError would be out of place).
-template <class P>
-void validate_stage(const P& params) {
-  if constexpr (requires { validate(params)->key; }) {
-    if (const auto e = validate(params)) throw ParamError(e->key, e->message);
-  } else {
-    validate(params);
-  }
-}
-
 /// [capture]: the frame size 0 x 0 is [camera]'s, any other must agree with it (the
 /// pipeline's camera model is for one image size); a relative file-source device is
 /// relative to the configuration's folder. Before the stage's validate(), which then sees
@@ -109,7 +97,7 @@ void read_section(const TomlContext& ctx, const toml::table& root, const char* n
   visit_params(s, params);
   s.finish();
   resolve(s);
-  s.check([&] { validate_stage(params); });
+  s.check([&] { validate(params); });
 }
 
 /// [camera] names a calibration file relative to the configuration's folder, or gives the

@@ -7,8 +7,12 @@ namespace tvp::capture {
 namespace {
 
 std::string problem(const CaptureParams& p) {
-  const auto e = validate(p);
-  return e ? e->key + ": " + e->message : "ok";
+  try {
+    validate(p);
+  } catch (const tvp::ParamError& e) {
+    return e.key() + ": " + e.message();
+  }
+  return "ok";
 }
 
 TEST(CaptureParams, DefaultsAreValid) {

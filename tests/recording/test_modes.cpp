@@ -357,22 +357,32 @@ TEST(EncoderSelection, HereTheSoftwareEncodersOpenAndNoV4l2DeviceDoes) {
 }
 
 // ------------------------------------------------------------------ [recording]
+/// The key validate() names ("" if it accepts the parameters).
+std::string problem_key(const RecordingParams& p) {
+  try {
+    validate(p);
+  } catch (const tvp::ParamError& e) {
+    return e.key();
+  }
+  return "";
+}
+
 TEST(RecordingParamsTest, ValidateNamesTheKey) {
   RecordingParams p;
-  EXPECT_FALSE(validate(p).has_value());
+  EXPECT_EQ(problem_key(p), "");
   p.bitrate_kbps = 50;
-  EXPECT_EQ(validate(p)->key, "bitrate_kbps");
+  EXPECT_EQ(problem_key(p), "bitrate_kbps");
   p = {};
   p.keyframe_interval_s = 0.0;
-  EXPECT_EQ(validate(p)->key, "keyframe_interval_s");
+  EXPECT_EQ(problem_key(p), "keyframe_interval_s");
   p = {};
   p.mode = RecordingMode::ffv1_mkv;
   p.encoder = "libx264";
-  EXPECT_EQ(validate(p)->key, "encoder");
+  EXPECT_EQ(problem_key(p), "encoder");
   p.mode = RecordingMode::h265_mkv;
-  EXPECT_EQ(validate(p)->key, "encoder");
+  EXPECT_EQ(problem_key(p), "encoder");
   p.encoder = "hevc_v4l2m2m";
-  EXPECT_FALSE(validate(p).has_value());
+  EXPECT_EQ(problem_key(p), "");
 }
 
 TEST(RecordingParamsTest, ConfigSectionReadsAndRejectsWithFileLineKey) {

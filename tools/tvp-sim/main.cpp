@@ -277,7 +277,11 @@ int run(const Args& a, bool duration_given) {
   rp.keyframe_interval_s = a.keyframe_interval_s;
   rp.encoder = a.encoder;
   if (a.format != "auto" && a.format != "mkv")
-    if (const auto e = recording::validate(rp)) throw std::runtime_error("--" + e->key + ": " + e->message);
+    try {
+      recording::validate(rp);
+    } catch (const tvp::ParamError& e) {
+      throw std::runtime_error("--" + e.key() + ": " + e.message());
+    }
   recording::StagedDirectory staging(a.out, "tvp-sim");
   const std::string dir = staging.staging_dir();
   if (a.format == "mkv" || (a.format == "auto" && recording::ffv1_round_trip_works(dir)))

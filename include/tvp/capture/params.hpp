@@ -109,12 +109,8 @@ void visit_params(V& v, CaptureParams& c) {
   v.choice("file_pace", c.file_pace, kFilePaceChoices);
 }
 
-struct ParamError {
-  std::string key;      ///< the [capture] key at fault
-  std::string message;  ///< what is wrong, e.g. "exposure_us 40000 exceeds max_exposure_us 20000"
-};
-
-/// nullopt when the parameters are consistent; otherwise the first problem found.
-std::optional<ParamError> validate(const CaptureParams& p);
+/// Checks one set of parameters as a whole; throws tvp::ParamError naming the [capture]
+/// key at fault, e.g. key "exposure_us", message "40000 exceeds max_exposure_us 20000".
+void validate(const CaptureParams& p);
 
 }  // namespace tvp::capture

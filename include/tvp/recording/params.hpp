@@ -49,13 +49,9 @@ void visit_params(V& v, RecordingParams& r) {
   v.text("encoder", r.encoder);
 }
 
-struct ParamError {
-  std::string key;      ///< the [recording] key at fault
-  std::string message;  ///< what is wrong, e.g. "bitrate_kbps 50: expected 100 … 200000"
-};
-
 /// Checks the parameters as a whole (ranges; an encoder name only for the lossy modes, and
-/// one that names an encoder of the mode's codec).
-std::optional<ParamError> validate(const RecordingParams& p);
+/// one that names an encoder of the mode's codec); throws tvp::ParamError naming the
+/// [recording] key at fault.
+void validate(const RecordingParams& p);
 
 }  // namespace tvp::recording
