@@ -14,12 +14,16 @@
 // its ParamError. TomlWriter is the writing visitor of the same list (config::to_toml:
 // tvp-sim writes the sections it rendered with into a recording's config.toml).
 //
-// How a section is added (the daemon's [capture], [recording], the serial keys of
-// [outputs.*]): the stage declares a plain parameter struct, its visit_params() and its
-// validate() in a header that includes no hardware header (no <linux/videodev2.h>, no
-// <termios.h>), built into a library that links nothing but tvp::core; Config gets a
-// member of that type and src/config/config.cpp one line in for_each_section(). The
-// hardware code (V4L2, termios) takes the struct and stays out of tvp::config.
+// How a section is added (as [capture] and [recording] are, tvp/capture/params.hpp and
+// tvp/recording/params.hpp): the stage declares a plain parameter struct, its
+// visit_params() and a validate() that throws tvp::ParamError, in a header that includes
+// no hardware header (no <linux/videodev2.h>, no <termios.h>), built into a library that
+// links nothing hardware-specific; Config gets a member of that type and
+// src/config/config.cpp one line in for_each_section(). Keys of an existing section go
+// into its stage's visit_params() (the serial keys of [outputs.*]: serial::visit_params).
+// A section that takes something from another (e.g. [capture]'s size from [camera]) gets
+// a resolve step in config.cpp's from_table(), before its validate(). The hardware code
+// (V4L2, termios) takes the struct and stays out of tvp::config.
 //
 // Why the loader knows every section's struct rather than keeping a registry that each
 // program fills with the readers it links: every program that reads a config file must be
