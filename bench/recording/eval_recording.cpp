@@ -41,7 +41,7 @@
 #include <string>
 #include <vector>
 
-#include <valgrind/callgrind.h>
+#include "region.hpp"
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -284,9 +284,9 @@ int decode(const std::string& rec, int threads, int prefetch, bool with_pipeline
   const auto t0 = Clock::now();
   while (n < max_frames) {
     const auto w0 = Clock::now();
-    CALLGRIND_TOGGLE_COLLECT;  // the measurement region: the consumer's next() alone
+    tvp::bench::region_begin();  // the measurement region: the consumer's next() alone
     const bool got = reader.next(grey, row);
-    CALLGRIND_TOGGLE_COLLECT;
+    tvp::bench::region_end();
     if (!got) break;
     wait_ms += ms_since(w0);
     if (pipe) {
@@ -326,9 +326,9 @@ int record(const std::string& src, const std::string& mode_name, const std::stri
   fs::remove_all(dir);
   recording::RecordingWriter w(dir, {m.mode, frames[0].cols, frames[0].rows, 30.0, m.enc});
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    CALLGRIND_TOGGLE_COLLECT;
+    tvp::bench::region_begin();
     w.write_frame(frames[i], times[i], regions[i]);
-    CALLGRIND_TOGGLE_COLLECT;
+    tvp::bench::region_end();
   }
   w.close();
   const auto& st = w.stats();
