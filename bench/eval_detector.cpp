@@ -7,7 +7,11 @@
 //   B  false detections: frames of the default scene without the target (distractors:
 //      lines, rectangles, an "H" pad, shadows) at 5–320 m;
 //   C  landing from 60 m to 0.3 m (renderer's landing scenario) with tracking, checking
-//      the big/small choice of every frame.
+//      the big/small choice of every frame;
+//   D  dusk: dim frames (target white 30–250 DN, black ~3 DN, dark ground), read noise up
+//      to 5 DN, JPEG quality 75–95, and a pole's shadow 0.1–0.3 m wide crossing the whole
+//      image and the target; sizes 20–200 px, full-frame search; availability per white
+//      level (bar >= 95 %) and, on the same scenes without the target, false detections (bar 0).
 // With --check the exit status is 1 when a bar is missed. CTest runs a small variant.
 //
 //   eval_detector --frames 2000 --no-target-frames 2000 --landing-frames 600 --check
@@ -23,6 +27,7 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/locate.hpp"
@@ -116,7 +121,9 @@ struct Bin {
 
 int main(int argc, char** argv) {
   CLI::App app{"Detector evaluation on tvp::sim frames"};
-  int frames = 200, no_target_frames = 100, landing_frames = 200, width = 1920, height = 1080;
+  int frames = 200, no_target_frames = 100, landing_frames = 200, dusk_frames = 0, width = 1920, height = 1080;
+  double dusk_white = 0, dusk_size = 0, dusk_noise = 0, dusk_darkness = 0.6;
+  int dusk_quality = 0;
   double min_size = 10, max_size = 600, noise_dn = 3, max_blur = 3, tilt_deg = 20;
   std::uint64_t seed = 1;
   bool check = false, verbose = false;
@@ -124,6 +131,14 @@ int main(int argc, char** argv) {
   app.add_option("--frames", frames, "Part A frames")->capture_default_str();
   app.add_option("--no-target-frames", no_target_frames, "Part B frames")->capture_default_str();
   app.add_option("--landing-frames", landing_frames, "Part C frames")->capture_default_str();
+  app.add_option("--dusk-frames", dusk_frames, "Part D frames (each also rendered without the target)")
+      ->capture_default_str();
+  app.add_option("--dusk-white-dn", dusk_white, "Part D: fixed white level, DN (0 = 30-250 log-uniform)");
+  app.add_option("--dusk-size-px", dusk_size, "Part D: fixed big-target size, px (0 = 20-200 log-uniform)");
+  app.add_option("--dusk-noise-dn", dusk_noise, "Part D: fixed read noise, DN (0 = 1-5 uniform)");
+  app.add_option("--dusk-jpeg-quality", dusk_quality, "Part D: fixed JPEG quality (0 = 75-95 uniform)");
+  app.add_option("--dusk-shadow-darkness", dusk_darkness, "Part D: 1 - light inside the pole's shadow")
+      ->capture_default_str();
   app.add_option("--min-size-px", min_size)->capture_default_str();
   app.add_option("--max-size-px", max_size)->capture_default_str();
   app.add_option("--noise-dn", noise_dn, "Sensor noise σ, DN")->capture_default_str();
@@ -150,7 +165,7 @@ int main(int argc, char** argv) {
   cv::Mat img;
 
   // ---------------- Part A ----------------
-  {
+  if (frames > 0) {
     const double heading = 0.4;
     sim::SceneOptions so;
     so.seed = seed;
@@ -238,7 +253,7 @@ int main(int argc, char** argv) {
   }
 
   // ---------------- Part B ----------------
-  {
+  if (no_target_frames > 0) {
     sim::SceneOptions so;
     so.seed = seed + 17;
     so.target_present = false;
@@ -338,6 +353,98 @@ int main(int argc, char** argv) {
                 " switch heights %.1f m (to small) / %.1f m (to big)\n",
                 n, found, correct, switches, tracking, h_to_small, h_to_big);
     pass = pass && correct == n && switches <= 1;
+  }
+
+  // ---------------- Part D ----------------
+  if (dusk_frames > 0) {
+    // The scene of issue 10 item 4: dusk, a dark apron round the target (no bright slab),
+    // a pole's shadow several pixels wide running across the whole view and the target.
+    constexpr double kGroundAlbedo = 0.11;   // ~6 DN next to a 45-DN white
+        const double edges[] = {30, 60, 120, 251};
+    Bin bins[3];
+    int false_det = 0, n_free = 0;
+    std::vector<double> c_err;
+    for (int i = 0; i < dusk_frames; ++i) {
+      double white = 30.0 * std::pow(250.0 / 30.0, U(rng));  // DN of the target's white
+      double noise = 1.0 + 4.0 * U(rng);
+      int quality = 75 + static_cast<int>(21 * U(rng));
+      double size = 20.0 * std::pow(10.0, U(rng));  // big target side, px
+      if (dusk_white > 0) white = dusk_white;
+      if (dusk_noise > 0) noise = dusk_noise;
+      if (dusk_quality > 0) quality = dusk_quality;
+      if (dusk_size > 0) size = dusk_size;
+      const double h = fx * spec.big_size_m / size;
+      const double heading = 2 * kPi * U(rng);
+      sim::Pose pose;
+      pose.attitude = {(2 * U(rng) - 1) * 5 * kDeg, (2 * U(rng) - 1) * 5 * kDeg, (2 * U(rng) - 1) * kPi};
+      const double fx_m = h * 0.5 * width / fx * 0.6, fy_m = h * 0.5 * height / fx * 0.6;
+      pose.uav_from_target_ned_m = {(2 * U(rng) - 1) * fy_m, (2 * U(rng) - 1) * fx_m, -h};
+      const Truth t = truth_for(cam, mount, pose, heading, spec.big_size_m);
+      if (!t.ok || !t.fully_inside) continue;
+      sim::RenderOptions rd = ro;
+      rd.black_level_dn = 0.0;
+      rd.white_dn = white / 0.85;  // the target's white albedo is 0.85
+      rd.read_noise_dn = noise;
+      // A pole's shadow, 0.1–0.3 m wide on the ground (the pole and its penumbra; 2–7 px
+      // on a 68-px target), through a point near the target centre at a random angle.
+      const double width_m = 0.1 + 0.2 * U(rng);
+      const double sh = kPi * U(rng);
+      const Eigen::Vector2d off = (2 * U(rng) - 1) * 0.3 * spec.big_size_m * Eigen::Vector2d(-std::sin(sh), std::cos(sh));
+      Bin& bin = bins[white < edges[1] ? 0 : white < edges[2] ? 1 : 2];
+      for (const bool present : {true, false}) {
+        sim::SceneOptions so;
+        so.seed = seed + 101 + static_cast<std::uint64_t>(i);
+        so.target_present = present;
+        so.distractors = false;
+        sim::Scene scene = sim::make_default_scene(spec, heading, so);
+        scene.ground.mean_albedo = kGroundAlbedo;
+        scene.ground.contrast = 0.03;
+        for (auto& shape : scene.shapes) shape.albedo = kGroundAlbedo;  // no bright slab
+        scene.shadows.push_back({sim::ShapeKind::rectangle, off, sh, 4000.0, width_m, 0, dusk_darkness, 0.3 * width_m});
+        sim::Renderer r(cam, mount, scene, rd);
+        sim::FrameParams fp;
+        fp.pose = pose;
+        fp.noise_seed = seed * 4243 + static_cast<std::uint64_t>(i);
+        r.render(fp, img);
+        std::vector<unsigned char> jpeg;
+        cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, quality});
+        img = cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE);
+        DetectorParams p;
+        p.fx_px = fx;
+        Detector det(spec, p, width, height);
+        const auto& d = det.detect(img, h);
+        if (present) {
+          ++bin.n;
+          const double ce = (d.centre_px - t.centre_px).norm();
+          const bool ok = d.found && ce < std::max(3.0, 0.1 * t.size_px);
+          if (ok) {
+            ++bin.found;
+            c_err.push_back(ce);
+          } else {
+            if (!dump_dir.empty()) cv::imwrite(dump_dir + "/dusk_miss_" + std::to_string(i) + ".png", img);
+            if (verbose) {
+              std::printf("  dusk miss %d: white %.0f DN noise %.1f q %d size %.0f px at %.0f,%.0f found %d c_err %.1f score %.3f\n", i,
+                          white, noise, quality, t.size_px, t.centre_px.x(), t.centre_px.y(), d.found, ce, d.score);
+            }
+          }
+        } else {
+          ++n_free;
+          if (d.found) {
+            ++false_det;
+            if (!dump_dir.empty()) cv::imwrite(dump_dir + "/dusk_false_" + std::to_string(i) + ".png", img);
+          }
+        }
+      }
+    }
+    std::printf("D dusk, pole shadow, JPEG 75-95, noise 1-5 DN, 20-200 px:");
+    bool avail_ok = true;
+    for (int b = 0; b < 3; ++b) {
+      std::printf(" white [%3.0f,%3.0f) DN %d/%d", edges[b], edges[b + 1], bins[b].found, bins[b].n);
+      avail_ok = avail_ok && (bins[b].n == 0 || bins[b].found >= 0.95 * bins[b].n);
+    }
+    std::printf("; centre error median %.3f px; target-free: %d detections in %d frames (bar 0)\n",
+                quantile(c_err, 0.5), false_det, n_free);
+    pass = pass && avail_ok && false_det == 0;
   }
   std::printf("%s\n", pass ? "ALL BARS MET" : "SOME BARS MISSED");
   return (check && !pass) ? 1 : 0;

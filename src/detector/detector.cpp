@@ -127,6 +127,13 @@ const Detection& Detector::Impl::detect(const cv::Mat& grey, double height_hint_
     internal::verify_components(ctx, plan.small_region, plan.small_decimation, s_small / p.track_size_tolerance,
                                 s_small * p.track_size_tolerance);
   }
+  if (n_verified == 0) {
+    // Nothing from the dark components: the white margin's outline (a shadow band that
+    // joins the arrow to dark ground; verify.cpp). Same region, decimation, thresholds.
+    if (plan.small_pass) seg.run(grey, plan.region, plan.decimation, learned_threshold, det.timings);
+    seg.relabel(internal::Polarity::bright, det.timings);
+    internal::verify_bright_components(ctx, seg, plan.size_lo_px, plan.size_hi_px);
+  }
 
   // ---- 8–9. which target, the eq. 6 switch ----
   const auto t_classify = Clock::now();

@@ -171,10 +171,14 @@ void update_track(TrackState& state, const Candidate* chosen, TargetKind kind) n
 
 // ---- steps 2–3: binarisation and segmentation (segmentation.cpp) ----------------------
 
-/// A dark connected component (4-connected), decimated coordinates.
+/// Which pixels the segmenter joins into components: dark (the arrow, the normal pass) or
+/// bright (the white margin: the retry when a shadow band joins the arrow to dark ground).
+enum class Polarity : std::uint8_t { dark, bright };
+
+/// A connected component (4-connected) of dark (or bright) pixels, decimated coordinates.
 struct Component {
   std::int64_t area = 0;
-  std::int64_t depth = 0;  ///< Σ (threshold − value), DN
+  std::int64_t depth = 0;  ///< Σ (threshold − value), DN; bright: Σ (value − threshold)
   int thr = 0;             ///< binarisation threshold at its first run, DN
   std::int64_t sx = 0, sy = 0;         ///< Σ column, Σ row of its pixels
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< inclusive bounding box
@@ -191,6 +195,18 @@ class Segmenter {
   /// (threshold_mode learned, while locked); −1 = the mode's own. Adds its time to timings
   /// (binarise_ms, segment_ms, components).
   void run(const cv::Mat& grey, const cv::Rect& roi, int dec, int learned_threshold, StageTimings& timings);
+  /// Labels the last run's region again, with the same decimation and thresholds, as
+  /// components of the given polarity (bright: at least dark_margin_dn above the threshold).
+  void relabel(Polarity polarity, StageTimings& timings);
+  /// The region and decimation of the last run.
+  const cv::Rect& region() const noexcept { return region_; }
+  int decimation() const noexcept { return dec_; }
+
+  /// Smallest-area rectangle round component i's pixels (rotating calipers over its
+  /// convex hull), full-resolution px: its centre and mean side, less the max-decimation's
+  /// dilation of bright areas, and the share of its convex hull the component fills. False
+  /// when degenerate or when its sides differ by more than max_aspect.
+  bool enclosing_square(int i, double max_aspect, Eigen::Vector2d& centre, double& side, double& fill) noexcept;
 
   int component_count() const noexcept { return n_comps_; }
   const Component& component(int i) const noexcept { return comps_[static_cast<std::size_t>(i)]; }
@@ -217,7 +233,7 @@ class Segmenter {
   void decimate(const cv::Mat& grey, const cv::Rect& roi, int dec);
   void tile_extremes();
   void tile_thresholds(int learned_threshold);
-  void label();
+  void label(Polarity polarity);
   int find(int i) noexcept;
 
   ThresholdMode mode_;
@@ -245,7 +261,9 @@ class Segmenter {
   // Runs and components.
   std::vector<Run> runs_;
   std::vector<std::int32_t> parent_, row_start_, comp_of_root_;
+  std::vector<std::int32_t> run_comp_;  // component of each run
   std::vector<Component> comps_;
+  std::vector<Eigen::Vector2d> outline_, hull_;  // enclosing_square(): block corners, hull
   int n_runs_ = 0, n_comps_ = 0;
   bool runs_truncated_ = false;
 };
@@ -357,6 +375,10 @@ struct VerifyContext {
 /// parameters'), then the max_candidates deepest are refined, correlated and checked;
 /// verified ones are appended to ctx.verified (duplicates of earlier ones skipped).
 void verify_components(VerifyContext& ctx, const cv::Rect& region, int dec, double s_lo, double s_hi);
+/// The retry from the white margin on the segmenter's bright components (it must have been
+/// relabelled Polarity::bright): squarish blobs with a hole, seeded at their enclosing
+/// square and verified like the dark ones. seg is non-const for the outline's scratch.
+void verify_bright_components(VerifyContext& ctx, Segmenter& seg, double s_lo, double s_hi);
 
 // ---- steps 8–9: which target, the eq. 6 switch (choice.cpp) ---------------------------
 

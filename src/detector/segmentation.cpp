@@ -3,6 +3,7 @@
 // and the full-resolution seed of small candidates.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "detector_internal.hpp"
 
@@ -38,7 +39,10 @@ Segmenter::Segmenter(const DetectorParams& p, int width_px, int height_px)
   runs_.resize(run_cap);
   parent_.resize(run_cap);
   comp_of_root_.assign(run_cap, -1);
+  run_comp_.resize(run_cap);
   comps_.resize(run_cap);
+  outline_.resize(2 * static_cast<std::size_t>(height_px) + 8);
+  hull_.resize(2 * static_cast<std::size_t>(height_px) + 9);
   row_start_.resize(static_cast<std::size_t>(height_px) + 2);
 }
 
@@ -59,8 +63,15 @@ void Segmenter::run(const cv::Mat& grey, const cv::Rect& roi, int dec, int learn
   timings.binarise_ms += ms_since(t0);
 
   const auto t1 = Clock::now();
-  label();
+  label(Polarity::dark);
   timings.components = n_comps_;
+  timings.segment_ms += ms_since(t1);
+}
+
+void Segmenter::relabel(Polarity polarity, StageTimings& timings) {
+  const auto t1 = Clock::now();
+  label(polarity);
+  timings.components += n_comps_;
   timings.segment_ms += ms_since(t1);
 }
 
@@ -219,9 +230,10 @@ void Segmenter::tile_thresholds(int learned_threshold) {
 
 // Dark runs per row, then union-find between overlapping runs of adjacent rows
 // (4-connected), then one component per root.
-void Segmenter::label() {
+void Segmenter::label(Polarity polarity) {
   const int w = dec_w_, h = dec_h_;
   const int T = tile_px_, tw = tiles_w_;
+  const bool bright = polarity == Polarity::bright;
   n_runs_ = 0;
   runs_truncated_ = false;
   const int run_cap = static_cast<int>(runs_.size());
@@ -232,18 +244,25 @@ void Segmenter::label() {
       prev_tile_row = y / T;
       const std::uint8_t* tr = &tile_threshold_[static_cast<std::size_t>(prev_tile_row * tw)];
       // Dark = at least dark_margin_dn below the threshold: shallow texture blobs vanish
-      // (fewer runs to label) and the white margin around the arrow is kept.
+      // (fewer runs to label) and the white margin around the arrow is kept. Bright = at
+      // least as far above it (a tile without contrast, threshold 0, has no bright pixels).
       const int margin = dark_margin_dn_;
       for (int x = 0; x < w; ++x) {
         const std::uint8_t t = tr[x / T];
         row_threshold_[static_cast<std::size_t>(x)] = t;
-        row_dark_below_[static_cast<std::size_t>(x)] = static_cast<std::uint8_t>(std::max(0, t - margin));
+        row_dark_below_[static_cast<std::size_t>(x)] =
+            bright ? static_cast<std::uint8_t>(t == 0 ? 255 : std::min(255, t + margin))
+                   : static_cast<std::uint8_t>(std::max(0, t - margin));
       }
     }
     const std::uint8_t* row = &decimated_[static_cast<std::size_t>(y) * static_cast<std::size_t>(w)];
     std::uint8_t* m = row_dark_.data();
     const std::uint8_t* td = row_dark_below_.data();
-    for (int x = 0; x < w; ++x) m[x] = row[x] < td[x] ? 1 : 0;
+    if (bright) {
+      for (int x = 0; x < w; ++x) m[x] = row[x] > td[x] ? 1 : 0;
+    } else {
+      for (int x = 0; x < w; ++x) m[x] = row[x] < td[x] ? 1 : 0;
+    }
     m[w] = 0;
     int x = 0;
     while (x < w) {
@@ -259,7 +278,8 @@ void Segmenter::label() {
       const int c0 = x;
       std::int32_t depth = 0;
       while (m[x]) {
-        depth += row_threshold_[static_cast<std::size_t>(x)] - row[x];
+        const int d = row_threshold_[static_cast<std::size_t>(x)] - row[x];
+        depth += bright ? -d : d;
         ++x;
       }
       if (n_runs_ >= run_cap) {
@@ -298,6 +318,7 @@ void Segmenter::label() {
       ci = n_comps_++;
       comps_[static_cast<std::size_t>(ci)] = Component{0, 0, r.thr, 0, 0, r.c0, r.row, r.c1 - 1, r.row};
     }
+    run_comp_[static_cast<std::size_t>(i)] = ci;
     Component& c = comps_[static_cast<std::size_t>(ci)];
     const std::int64_t len = r.c1 - r.c0;
     c.area += len;
@@ -309,6 +330,87 @@ void Segmenter::label() {
     c.y1 = std::max(c.y1, r.row);
   }
   for (int i = 0; i < n_runs_; ++i) comp_of_root_[static_cast<std::size_t>(find(i))] = -1;
+}
+
+bool Segmenter::enclosing_square(int i, double max_aspect, Eigen::Vector2d& centre, double& side,
+                                 double& fill) noexcept {
+  // Per row of the component, the centres of its leftmost and rightmost blocks, in
+  // (row, column) order: the hull's input, sorted without a sort. (Block corners would
+  // stick out of a slanted edge's staircase by up to half a block diagonal.)
+  std::size_t n = 0;
+  const Component& comp = comps_[static_cast<std::size_t>(i)];
+  for (int y = comp.y0; y <= comp.y1; ++y) {
+    // (After a truncated labelling the later rows' starts are stale: stay within the runs.)
+    const int k_begin = std::min(n_runs_, row_start_[static_cast<std::size_t>(y)]);
+    const int k_end = std::min(n_runs_, row_start_[static_cast<std::size_t>(y + 1)]);
+    int lo = -1, hi = -1;
+    for (int k = k_begin; k < k_end; ++k) {
+      if (run_comp_[static_cast<std::size_t>(k)] != i) continue;
+      const Run& r = runs_[static_cast<std::size_t>(k)];
+      if (lo < 0) lo = r.c0;
+      hi = r.c1 - 1;
+    }
+    if (lo < 0) continue;
+    const double yc = region_.y + (y + 0.5) * dec_;
+    outline_[n++] = {region_.x + (lo + 0.5) * dec_, yc};
+    if (hi != lo) outline_[n++] = {region_.x + (hi + 0.5) * dec_, yc};
+  }
+  if (n < 6) return false;
+  // Convex hull (Andrew's monotone chain over points in (y, x) order), last point = first.
+  const auto turn = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::size_t k = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    while (k >= 2 && turn(hull_[k - 2], hull_[k - 1], outline_[j]) <= 0) --k;
+    hull_[k++] = outline_[j];
+  }
+  for (std::size_t j = n - 1, lower = k + 1; j-- > 0;) {
+    while (k >= lower && turn(hull_[k - 2], hull_[k - 1], outline_[j]) <= 0) --k;
+    hull_[k++] = outline_[j];
+  }
+  const std::size_t h = k - 1;
+  if (h < 3) return false;
+  // Share of the outline the component fills (shoelace area of the hull between block
+  // centres, grown by the half block all round that the centres leave out).
+  double twice_area = 0;
+  for (std::size_t j = 0; j < h; ++j) twice_area += hull_[j].x() * hull_[j + 1].y() - hull_[j + 1].x() * hull_[j].y();
+  double perimeter = 0;
+  for (std::size_t j = 0; j < h; ++j) perimeter += (hull_[j + 1] - hull_[j]).norm();
+  const double hull_area = 0.5 * std::abs(twice_area) + 0.5 * dec_ * perimeter + dec_ * dec_;
+  fill = static_cast<double>(comp.area) * dec_ * dec_ / hull_area;
+  // Rotating calipers: the smallest-area enclosing rectangle has a side on a hull edge.
+  double best_area = std::numeric_limits<double>::infinity();
+  double wa = 0, wb = 0;
+  for (std::size_t e = 0; e < h; ++e) {
+    Eigen::Vector2d u = hull_[e + 1] - hull_[e];
+    const double len = u.norm();
+    if (len <= 0) continue;
+    u /= len;
+    const Eigen::Vector2d v(-u.y(), u.x());
+    double a_lo = std::numeric_limits<double>::infinity(), a_hi = -a_lo, b_lo = a_lo, b_hi = -a_lo;
+    for (std::size_t j = 0; j < h; ++j) {
+      const double a = hull_[j].dot(u), b = hull_[j].dot(v);
+      a_lo = std::min(a_lo, a);
+      a_hi = std::max(a_hi, a);
+      b_lo = std::min(b_lo, b);
+      b_hi = std::max(b_hi, b);
+    }
+    const double area = (a_hi - a_lo) * (b_hi - b_lo);
+    if (area < best_area) {
+      best_area = area;
+      centre = 0.5 * (a_lo + a_hi) * u + 0.5 * (b_lo + b_hi) * v;
+      wa = a_hi - a_lo;
+      wb = b_hi - b_lo;
+    }
+  }
+  // Between block centres the extent is one block short; max-decimation has dilated the
+  // bright area by about (dec − 1)/2 px per side: the full-resolution extent is ~1 px more.
+  wa += 1.0;
+  wb += 1.0;
+  if (!(std::min(wa, wb) > 0) || std::max(wa, wb) > max_aspect * std::min(wa, wb)) return false;
+  side = 0.5 * (wa + wb);
+  return true;
 }
 
 Seeder::Seeder()

@@ -1,22 +1,45 @@
 // Steps 5–7 (README): candidate verification. Geometric prefilters on the components,
 // then the deepest are refined, correlated and checked, with retries for marginal scores
 // (the seed's size, locally soft-binarised samples, the shadow-band path) and the
-// homography fallback for strongly oblique views.
+// homography fallback for strongly oblique views; when nothing verifies, the same from
+// the white margin's outline (a shadow band joining the arrow to dark ground).
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "detector_internal.hpp"
 
 namespace tvp::detector::internal {
+namespace {
+
+// Bright seeds (verify_bright_components): smallest target seeded from its white margin,
+// px (below it the margin is 1–2 px wide and blur merges it with the ground), and the
+// largest side ratio of an outline still taken for the square extent (a band along one
+// side can shave a third off it).
+constexpr double kBrightMinSizePx = 16.0;
+constexpr double kBrightMaxAspect = 1.5;
+// Accepted share of the outline's hull the white margin fills, relative to its share of a
+// clean target (see verify_bright_components).
+constexpr double kBrightFillLow = 0.7, kBrightFillHigh = 1.15;
+
+/// refine: the darkness-mass refinement's centre and side; keep: the seed's (an outline
+/// fit), with only the levels and the nest from the refinement.
+enum class Seed : std::uint8_t { refine, keep };
+
+/// Refines, correlates (with the retries for marginal scores and the homography
+/// fallback) and appends one candidate to ctx.verified unless it duplicates one there.
+/// c_fallback/s_fallback stand in when the refinement fails.
+void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, const Eigen::Vector2d& c_fallback,
+                 double s_fallback, Seed how);
+
+}  // namespace
 
 // Geometric prefilters on the decimated components, then refinement, correlation and
 // checks; verified candidates are appended to ctx.verified (duplicates of earlier ones skipped).
 void verify_components(VerifyContext& ctx, const cv::Rect& region, int dec, double s_lo, double s_hi) {
   const cv::Mat& grey = ctx.grey;
   const DetectorParams& p = ctx.p;
-  const target::TargetSpec& spec = ctx.spec;
   const Segmenter& seg = ctx.seg;
-  const int width = grey.cols, height = grey.rows;
   const auto t_match = Clock::now();
   int n_cand = 0;
   for (int i = 0; i < seg.component_count(); ++i) {
@@ -54,37 +77,107 @@ void verify_components(VerifyContext& ctx, const cv::Rect& region, int dec, doub
     double s0 = ((std::max(bw, bh) + 1) * dec + dec) * kBboxToSide;
     Eigen::Vector2d c_seed = c0;
     if (s0 < p.full_res_seed_below_px && !ctx.seeder.seed(grey, c.thr, c_seed, s0)) continue;
+    // When the darkness mass fails (it assumes one white level over the target; a shadow
+    // edge across it breaks that): the binary component (decimated, or the full-resolution
+    // seed), whose threshold follows the shadow.
+    Eigen::Vector2d c_fb = c_seed;
+    double s_fb = s0;
+    if (s0 >= p.full_res_seed_below_px) {
+      const double ca = static_cast<double>(c.area);
+      c_fb = Eigen::Vector2d(region.x + static_cast<double>(c.sx) / ca * dec + 0.5 * (dec - 1),
+                             region.y + static_cast<double>(c.sy) / ca * dec + 0.5 * (dec - 1));
+      s_fb = std::sqrt(ca / target::kDarkAreaFraction) * dec + dec;
+    }
+    verify_seed(ctx, c_seed, s0, c_fb, s_fb, Seed::refine);
+  }
+
+  ctx.timings.match_ms += ms_since(t_match);
+}
+
+void verify_bright_components(VerifyContext& ctx, Segmenter& seg, double s_lo, double s_hi) {
+  // A shadow band a few pixels wide across the white margin that runs on over ground as
+  // dark as the arrow (dusk, a dark apron) joins the arrow to the ground: the dark
+  // component is no longer target-shaped and the prefilters drop it (issue 10: 0 of 300
+  // frames at dusk). The white margin is still one bright blob, or two with the smaller
+  // cut off, and its outline is the target's extent. The same verification decides, so
+  // nothing is accepted that a dark seed would not be.
+  const DetectorParams& p = ctx.p;
+  const int dec = seg.decimation();
+  const auto t_match = Clock::now();
+  int n_cand = 0;
+  for (int i = 0; i < seg.component_count(); ++i) {
+    const Component& c = seg.component(i);
+    const int bw = c.x1 - c.x0 + 1, bh = c.y1 - c.y0 + 1;
+    // A square's box is s·(|cos θ| + |sin θ|): s … √2·s.
+    const double box = std::max(bw, bh) * dec;
+    if (box < std::max(p.min_size_px, kBrightMinSizePx) || box / std::numbers::sqrt2 > 1.3 * p.max_size_px) continue;
+    if (box < s_lo || box / std::numbers::sqrt2 > s_hi) continue;
+    if (static_cast<double>(std::max(bw, bh) + 1) > p.max_aspect * (std::min(bw, bh) + 1)) continue;
+    if (static_cast<double>(c.depth) < p.min_depth_dn * static_cast<double>(c.area)) continue;
+    // A uniform white patch fills its box; the target's margin has the arrow as a hole.
+    const double fill = static_cast<double>(c.area) / (static_cast<double>(bw) * bh);
+    if (fill > p.max_fill) continue;
+    ctx.cand_idx[static_cast<std::size_t>(n_cand++)] = i;
+  }
+  ctx.timings.candidates += n_cand;
+  const int n_eval = std::min(n_cand, p.max_candidates);
+  std::partial_sort(ctx.cand_idx.begin(), ctx.cand_idx.begin() + n_eval, ctx.cand_idx.begin() + n_cand,
+                    [&](int a, int b) {
+                      const Component& ca = seg.component(a);
+                      const Component& cb = seg.component(b);
+                      return ca.depth * cb.area > cb.depth * ca.area;  // brightest first
+                    });
+  for (int q = 0; q < n_eval; ++q) {
+    Eigen::Vector2d centre;
+    double side = 0, fill = 0;
+    if (!seg.enclosing_square(ctx.cand_idx[static_cast<std::size_t>(q)], kBrightMaxAspect, centre, side, fill)) continue;
+    if (side < s_lo || side > s_hi) continue;
+    // The margin fills 1 − kDarkAreaFraction (0.76) of the extent; a band takes up to a
+    // fifth of that, decimation and blur add a little. Solid white (roofs, signs) fills ~1.
+    const double white_share = 1.0 - target::kDarkAreaFraction;
+    if (fill < kBrightFillLow * white_share || fill > kBrightFillHigh * white_share) continue;
+    // The darkness mass usually sharpens the outline's estimate; a dark apron pulls it off
+    // the target, and then the outline's own is tried.
+    const int before = ctx.n_verified;
+    verify_seed(ctx, centre, side, centre, side, Seed::refine);
+    if (ctx.n_verified == before) verify_seed(ctx, centre, side, centre, side, Seed::keep);
+  }
+  ctx.timings.match_ms += ms_since(t_match);
+}
+
+namespace {
+
+void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, const Eigen::Vector2d& c_fallback,
+                 double s_fallback, Seed how) {
+  const cv::Mat& grey = ctx.grey;
+  const DetectorParams& p = ctx.p;
+  const target::TargetSpec& spec = ctx.spec;
+  const Segmenter& seg = ctx.seg;
+  const int width = grey.cols, height = grey.rows;
+  {
     Candidate cand;
     const bool ok_refine = refine_candidate(grey, p, spec, c_seed, s0, cand);
+    if (ok_refine && how == Seed::keep) {
+      cand.centre_px = c_seed;  // the levels and the nest from the refinement, not its pose
+      cand.size_px = s0;
+    }
     if (!ok_refine) {
-      // The darkness mass assumes one white level over the target; a shadow edge across
-      // it breaks that. Fall back to the binary component (decimated, or the full-
-      // resolution seed), whose threshold follows the shadow.
-      if (!(cand.white - cand.black >= p.min_target_contrast_dn)) continue;
-      if (s0 < p.full_res_seed_below_px) {
-        cand.centre_px = c_seed;
-        cand.size_px = s0;
-      } else {
-        const double ca = static_cast<double>(c.area);
-        cand.centre_px = Eigen::Vector2d(region.x + static_cast<double>(c.sx) / ca * dec + 0.5 * (dec - 1),
-                                         region.y + static_cast<double>(c.sy) / ca * dec + 0.5 * (dec - 1));
-        cand.size_px = std::sqrt(ca / target::kDarkAreaFraction) * dec + dec;
-      }
+      if (!(cand.white - cand.black >= p.min_target_contrast_dn)) return;
+      cand.centre_px = c_fallback;
+      cand.size_px = s_fallback;
       const double rd = kDiscRadius * cand.size_px;
       if (cand.centre_px.x() - rd < 0 || cand.centre_px.y() - rd < 0 || cand.centre_px.x() + rd > width - 1 ||
           cand.centre_px.y() + rd > height - 1) {
-        continue;
+        return;
       }
     }
-    bool dup = false;
     for (int v = 0; v < ctx.n_verified; ++v) {
       const Candidate& o = ctx.verified[static_cast<std::size_t>(v)];
       if ((o.centre_px - cand.centre_px).norm() < 0.1 * cand.size_px &&
           std::abs(std::log(o.size_px / cand.size_px)) < 0.2) {
-        dup = true;
+        return;
       }
     }
-    if (dup) continue;
     ctx.bank.correlate(grey, seg, cand, ok_refine ? Samples::raw : Samples::local_levels);
     bool shadowed = false;  // verified by the shadow-robust correlation
     if (cand.score < p.min_score + 0.05 && cand.score > p.min_score - 0.2) {
@@ -149,11 +242,11 @@ void verify_components(VerifyContext& ctx, const cv::Rect& region, int dec, doub
       // Strongly oblique views (near the image border at low height) are projective
       // enough that a rigid template fails: fit the homography from the edges anyway and
       // verify through it.
-      if (cand.score < p.min_score - 0.2 || cand.size_px < p.homography_min_px) continue;
+      if (cand.score < p.min_score - 0.2 || cand.size_px < p.homography_min_px) return;
       Candidate alt = cand;
-      if (!refine_homography(grey, p.edge_samples, alt)) continue;
+      if (!refine_homography(grey, p.edge_samples, alt)) return;
       alt.score = ctx.bank.correlate_homography(grey, alt);
-      if (alt.score < p.min_score) continue;
+      if (alt.score < p.min_score) return;
       cand = alt;
     } else if (p.homography_min_px > 0 && cand.size_px >= p.homography_min_px && !shadowed) {
       // (Not under a shadow band: the level crossings along the edges it covers would
@@ -162,8 +255,8 @@ void verify_components(VerifyContext& ctx, const cv::Rect& region, int dec, doub
     }
     if (ctx.n_verified < static_cast<int>(ctx.verified.size())) ctx.verified[static_cast<std::size_t>(ctx.n_verified++)] = cand;
   }
-
-  ctx.timings.match_ms += ms_since(t_match);
 }
+
+}  // namespace
 
 }  // namespace tvp::detector::internal

@@ -214,7 +214,11 @@ TEST(ThreadedSource, AStallThatOutlivesReopensIsOneEvent) {
 
 TEST(ThreadedSource, AHeldFrameDelaysTheCloseUntilReleased) {
   FakeScript script;
-  script.lose_at = 3;
+  // The loss well after the first frame (200 ms): on a loaded machine the capture thread
+  // could otherwise lose the device before this thread takes its first frame, and then
+  // next() rightly reports the loss instead.
+  script.interval = std::chrono::milliseconds(20);
+  script.lose_at = 10;
   auto dev = std::make_unique<FakeDevice>(script);
   FakeDevice* fake = dev.get();
   const auto violations = fake->violations();

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "synth.hpp"
 #include "tvp/detector/detector.hpp"
 
@@ -119,15 +121,17 @@ TEST(Detector, RobustToShadowAcrossTargetAndGainChange) {
 // tvp-sim --shadow-on-target). It darkens a strip of the margin to a level between black
 // and white, which once biased the centre by 2–4 px and the angle by 4–5° and dropped the
 // score below min_score: found now and then in full mode, lost in the next tracking frame.
-void add_band_shadow(cv::Mat& img, const Eigen::Vector2d& centre_px, double size_px, double dir_rad) {
+void add_band_shadow(cv::Mat& img, const Eigen::Vector2d& centre_px, double size_px, double dir_rad,
+                     double offset_frac = 0.25, double width_frac = 0.15, double darkness = 0.5) {
   const Eigen::Vector2d across(-std::sin(dir_rad), std::cos(dir_rad));
-  const double offset = 0.25 * size_px, half_width = 0.075 * size_px, penumbra = 0.02 * size_px + 1.0;
+  const double offset = offset_frac * size_px, half_width = 0.5 * width_frac * size_px,
+               penumbra = 0.02 * size_px + 1.0;
   for (int y = 0; y < img.rows; ++y) {
     std::uint8_t* row = img.ptr<std::uint8_t>(y);
     for (int x = 0; x < img.cols; ++x) {
       const double d = std::abs((Eigen::Vector2d(x, y) - centre_px).dot(across) - offset);
       const double in = std::clamp((half_width + 0.5 * penumbra - d) / penumbra, 0.0, 1.0);
-      row[x] = cv::saturate_cast<std::uint8_t>(row[x] * (1.0 - 0.5 * in));
+      row[x] = cv::saturate_cast<std::uint8_t>(row[x] * (1.0 - darkness * in));
     }
   }
 }
@@ -166,6 +170,66 @@ TEST(Detector, FindsAndTracksTargetUnderAShadowBand) {
       }
     }
   }
+}
+
+// Dusk (issue 10): white ~45 DN, black ~3 DN, the ground around as dark as the black, JPEG,
+// and a pole's shadow (~7 % of the side wide, 60 % dark) across the target and the whole
+// frame. The band joins the arrow to the dark ground through the white margin, so the
+// dark component is not target-shaped; the white margin's outline still finds it.
+TEST(Detector, FindsTheTargetAtDuskWithAShadowJoiningItToDarkGround) {
+  constexpr double kDuskBandDarkness = 0.6;
+  const tvp::target::TargetSpec spec;
+  const int w = 640, h = 480;
+  cv::Mat img(h, w, CV_8UC1);
+  DetectorParams p;
+  p.fx_px = 500.0;  // with the barometric height, as the pipeline runs it
+  Detector det(spec, p, w, h);
+  int cases = 0;
+  for (const double size : {50.0, 70.0, 110.0}) {
+    for (const double angle : {0.3, 2.4}) {
+      for (const double band_dir : {0.7, 2.3}) {
+        ++cases;
+        SynthTarget t;
+        t.size_px = size;
+        t.angle_rad = angle;
+        t.centre_px = Eigen::Vector2d(300.4, 250.7);
+        SynthScene sc;
+        sc.seed = 90 + static_cast<std::uint64_t>(cases);
+        sc.ground_mean_dn = 6;
+        sc.ground_contrast_dn = 2;
+        sc.black_dn = 3;
+        sc.white_dn = 45;
+        sc.noise_sigma_dn = 3;
+        sc.blur_px = 1.0;
+        render_synth(img, spec, t, sc);
+        add_band_shadow(img, t.centre_px, size, band_dir, 0.1, 0.07, kDuskBandDarkness);
+        std::vector<unsigned char> jpeg;
+        cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
+        cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE).copyTo(img);
+        det.reset();
+        const auto& d = det.detect(img, p.fx_px * spec.big_size_m / size);
+        const std::string what =
+            "size " + std::to_string(size) + " angle " + std::to_string(angle) + " band " + std::to_string(band_dir);
+        EXPECT_TRUE(d.found) << what;
+        if (!d.found) continue;
+        EXPECT_EQ(d.target, TargetKind::big) << what;
+        EXPECT_LT((d.centre_px - t.centre_px).norm(), 1.5) << what;
+        EXPECT_LT(std::abs(angle_diff(d.angle_rad, angle)), 2.0 * kPi / 180) << what;
+      }
+    }
+  }
+  // The same dark scene and band without the target: nothing.
+  SynthTarget none;
+  none.present = false;
+  none.centre_px = Eigen::Vector2d(300.4, 250.7);
+  SynthScene sc;
+  sc.ground_mean_dn = 6;
+  sc.ground_contrast_dn = 2;
+  sc.noise_sigma_dn = 3;
+  render_synth(img, spec, none, sc);
+  add_band_shadow(img, none.centre_px, 70.0, 0.7, 0.1, 0.07, kDuskBandDarkness);
+  det.reset();
+  EXPECT_FALSE(det.detect(img, p.fx_px * spec.big_size_m / 70.0).found);
 }
 
 // The learned threshold tracks with the locked target's levels; a sudden gain step may

@@ -88,6 +88,55 @@ TEST(Segmenter, NoContrastInReachMeansNothingIsDarkAndDecimationKeepsWhiteMargin
   EXPECT_EQ(c[0].area, 11 * 12 * 2 + 2);
 }
 
+// The bright retry (a shadow band joining the arrow to dark ground): the white margin's
+// components, and the square enclosing the larger piece when a dark band cuts the ring.
+TEST(Segmenter, BrightRelabelAndTheEnclosingSquareOfACutRing) {
+  for (const double angle : {0.0, 0.35, 0.785}) {
+    for (const int dec : {1, 2}) {
+      cv::Mat img(240, 320, CV_8UC1, cv::Scalar(6));  // dark ground
+      const cv::Point2f c(161.3f, 118.6f);
+      const float side = 90.0f;
+      const cv::RotatedRect outer(c, {side, side}, static_cast<float>(angle * 180.0 / M_PI));
+      const cv::RotatedRect inner(c, {0.6f * side, 0.6f * side}, static_cast<float>(angle * 180.0 / M_PI));
+      cv::Point2f po[4], pi[4];
+      outer.points(po);
+      inner.points(pi);
+      std::vector<cv::Point> vo(po, po + 4), vi(pi, pi + 4);
+      for (auto& p : vo) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+      for (auto& p : vi) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+      cv::fillConvexPoly(img, vo, cv::Scalar(45));
+      cv::fillConvexPoly(img, vi, cv::Scalar(3));
+      // A dark band 6 px wide across one corner of the ring, cutting it off.
+      const cv::Point2f corner = po[0];
+      const cv::Point2f towards = c - corner;
+      const cv::Point2f mid = corner + 0.25f * towards;
+      const cv::Point2f along(-towards.y, towards.x);
+      cv::line(img, mid - along, mid + along, cv::Scalar(3), 6);
+      DetectorParams p;
+      p.decimate = dec;
+      Segmenter seg(p, img.cols, img.rows);
+      StageTimings t;
+      seg.run(img, cv::Rect(0, 0, img.cols, img.rows), dec, -1, t);
+      seg.relabel(Polarity::bright, t);
+      // The ring's larger piece and the cut-off corner (both 45 DN against ~3–6 DN).
+      int largest = -1;
+      for (int i = 0; i < seg.component_count(); ++i) {
+        if (largest < 0 || seg.component(i).area > seg.component(largest).area) largest = i;
+      }
+      ASSERT_GE(largest, 0);
+      EXPECT_GE(seg.component_count(), 2) << "angle " << angle << " dec " << dec;
+      EXPECT_GT(seg.component(largest).depth, 0);
+      Eigen::Vector2d centre;
+      double s = 0, fill = 0;
+      ASSERT_TRUE(seg.enclosing_square(largest, 1.5, centre, s, fill)) << "angle " << angle << " dec " << dec;
+      // The ring is 1 − 0.6² = 64 % of the square; the band and the cut corner take ~6 %.
+      EXPECT_NEAR(fill, 0.60, 0.06) << "angle " << angle << " dec " << dec;
+      EXPECT_LT((centre - Eigen::Vector2d(c.x, c.y)).norm(), 1.0 + dec) << "angle " << angle << " dec " << dec;
+      EXPECT_NEAR(s, side, 1.5 + dec) << "angle " << angle << " dec " << dec;
+    }
+  }
+}
+
 // ---- step 7: the homography fit ------------------------------------------------------------
 
 TEST(Homography, FitRecoversAProjectiveMapFromTheSevenArrowVertices) {
