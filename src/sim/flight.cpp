@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include "tvp/geometry/locate.hpp"
 #include "tvp/recording/csv.hpp"
@@ -97,14 +100,50 @@ class Motion {
   double rock_phase_;
 };
 
+// Yaw sweeps (ScenarioSpec::yaw_sweep_*): 0 → A, dwell, A → 0, dwell, … from the start time.
+class YawSweeps {
+ public:
+  explicit YawSweeps(const ScenarioSpec& s)
+      : amp_rad_(s.yaw_sweep_deg * kDeg),
+        move_{std::abs(s.yaw_sweep_deg) * kDeg, s.yaw_rate_deg_s * kDeg, s.yaw_accel_deg_s2 * kDeg},
+        dwell_s_(s.yaw_dwell_s),
+        start_s_(s.yaw_sweep_start_s) {}
+  bool enabled() const noexcept { return amp_rad_ != 0.0; }
+  double offset_rad(double t) const noexcept {
+    if (!enabled() || t <= start_s_) return 0.0;
+    const double period = move_.duration_s() + dwell_s_;
+    const double tau = t - start_s_;
+    const double k = std::floor(tau / period);
+    const double f = move_.at(tau - k * period) / move_.distance;
+    const bool outward = std::fmod(k, 2.0) == 0.0;
+    return amp_rad_ * (outward ? f : 1.0 - f);
+  }
+
+ private:
+  double amp_rad_;
+  TrapezoidMove move_;
+  double dwell_s_, start_s_;
+};
+
+// The planned heading: the initial yaw plus the sweeps (nothing is added without sweeps,
+// so flights without them keep their exact values).
+double planned_yaw_rad(const ScenarioSpec& spec, const YawSweeps& sweeps, double t) noexcept {
+  const double yaw = spec.yaw_deg * kDeg;
+  return sweeps.enabled() ? yaw + sweeps.offset_rad(t) : yaw;
+}
+
 class HoverTrajectory final : public Trajectory {
  public:
   HoverTrajectory(const ScenarioSpec& spec, Rng& rng, double excursion_m)
-      : spec_(spec), motion_(spec, rng), excursion_m_(excursion_m), dir_(rng.uniform(0.0, 2.0 * M_PI)) {}
+      : spec_(spec),
+        motion_(spec, rng),
+        excursion_m_(excursion_m),
+        dir_(rng.uniform(0.0, 2.0 * M_PI)),
+        sweeps_(spec) {}
   Pose pose(double t) const override {
     Pose p;
     p.uav_from_target_ned_m = {0.0, 0.0, -spec_.height_m};
-    p.attitude.yaw_rad = spec_.yaw_deg * kDeg;
+    p.attitude.yaw_rad = planned_yaw_rad(spec_, sweeps_, t);
     if (excursion_m_ > 0.0) {
       // Leave episode: out between 30 % and 45 % of the flight, away until 55 %, back by
       // 70 %; raised-cosine ramps keep the speed continuous.
@@ -122,11 +161,12 @@ class HoverTrajectory final : public Trajectory {
   ScenarioSpec spec_;
   Motion motion_;
   double excursion_m_, dir_;
+  YawSweeps sweeps_;
 };
 
 class LandingTrajectory final : public Trajectory {
  public:
-  LandingTrajectory(const ScenarioSpec& spec, Rng& rng) : spec_(spec), motion_(spec, rng) {}
+  LandingTrajectory(const ScenarioSpec& spec, Rng& rng) : spec_(spec), motion_(spec, rng), sweeps_(spec) {}
   // Descent rate proportional to height (fast high up, slow near the platform), reaching
   // end_height_m at the end: h = h1 + (h0 − h1)·(e^(−k s) − e^(−k)) / (1 − e^(−k)).
   double height(double t) const noexcept {
@@ -139,7 +179,7 @@ class LandingTrajectory final : public Trajectory {
     Pose p;
     const double h = height(t);
     p.uav_from_target_ned_m = {0.0, 0.0, -h};
-    p.attitude.yaw_rad = spec_.yaw_deg * kDeg;
+    p.attitude.yaw_rad = planned_yaw_rad(spec_, sweeps_, t);
     return motion_.apply(p, h, t);
   }
   double duration_s() const noexcept override { return spec_.duration_s; }
@@ -147,7 +187,97 @@ class LandingTrajectory final : public Trajectory {
  private:
   ScenarioSpec spec_;
   Motion motion_;
+  YawSweeps sweeps_;
 };
+
+// Climb (or descent) from start_height_m to end_height_m and back, each a trapezoidal move.
+class ClimbTrajectory final : public Trajectory {
+ public:
+  static constexpr double kFirstMove = 0.15, kSecondMove = 0.55, kMoveShare = 0.35;
+  ClimbTrajectory(const ScenarioSpec& spec, Rng& rng)
+      : spec_(spec),
+        motion_(spec, rng),
+        sweeps_(spec),
+        move_{std::abs(spec.end_height_m - spec.start_height_m), spec.climb_rate_m_s, spec.climb_accel_m_s2},
+        sign_(spec.end_height_m >= spec.start_height_m ? 1.0 : -1.0) {}
+  double height(double t) const noexcept {
+    const double out = move_.at(t - kFirstMove * spec_.duration_s);
+    const double back = move_.at(t - kSecondMove * spec_.duration_s);
+    return spec_.start_height_m + sign_ * (out - back);
+  }
+  Pose pose(double t) const override {
+    Pose p;
+    const double h = height(t);
+    p.uav_from_target_ned_m = {0.0, 0.0, -h};
+    p.attitude.yaw_rad = planned_yaw_rad(spec_, sweeps_, t);
+    return motion_.apply(p, h, t);
+  }
+  double duration_s() const noexcept override { return spec_.duration_s; }
+
+ private:
+  ScenarioSpec spec_;
+  Motion motion_;
+  YawSweeps sweeps_;
+  TrapezoidMove move_;
+  double sign_;
+};
+
+// Border hand-off: out along a straight line until the small target nears the border,
+// hold, back (ScenarioSpec::handoff_*).
+class HandoffTrajectory final : public Trajectory {
+ public:
+  static constexpr double kStart = 0.20;
+  HandoffTrajectory(const ScenarioSpec& spec, Rng& rng, const Eigen::Vector2d& excursion_ne_m)
+      : spec_(spec),
+        motion_(spec, rng),
+        sweeps_(spec),
+        dir_ne_(excursion_ne_m.normalized()),
+        move_{excursion_ne_m.norm(), spec.handoff_speed_m_s, spec.handoff_accel_m_s2} {}
+  double back_start_s() const noexcept { return kStart * spec_.duration_s + move_.duration_s() + spec_.handoff_hold_s; }
+  double end_s() const noexcept { return back_start_s() + move_.duration_s(); }
+  Pose pose(double t) const override {
+    Pose p;
+    const double d = move_.at(t - kStart * spec_.duration_s) - move_.at(t - back_start_s());
+    p.uav_from_target_ned_m = {d * dir_ne_.x(), d * dir_ne_.y(), -spec_.height_m};
+    p.attitude.yaw_rad = planned_yaw_rad(spec_, sweeps_, t);
+    return motion_.apply(p, spec_.height_m, t);
+  }
+  double duration_s() const noexcept override { return spec_.duration_s; }
+
+ private:
+  ScenarioSpec spec_;
+  Motion motion_;
+  YawSweeps sweeps_;
+  Eigen::Vector2d dir_ne_;
+  TrapezoidMove move_;
+};
+
+// Where the UAV must be (NED north/east from the target) for the target's centre to sit
+// in image direction dir_deg at the farthest point where the small target's circumscribed
+// circle keeps margin_px from the border: level camera, the spec's initial yaw.
+Eigen::Vector2d handoff_excursion(const ScenarioSpec& spec, const geometry::CameraModel& camera) {
+  const auto& K = camera.intrinsics();
+  const double small_px = K.fx_px * spec.small_target_size_m / spec.height_m;
+  const double keep_px = spec.handoff_margin_px + small_px * std::numbers::sqrt2 / 2.0;
+  const double th = spec.handoff_dir_deg * kDeg;
+  const Eigen::Vector2d d(std::sin(th), -std::cos(th));  // (u, v) image direction
+  double s_px = std::numeric_limits<double>::infinity();
+  const double room[2][2] = {{K.cx_px - keep_px, K.width_px - 1 - K.cx_px - keep_px},
+                             {K.cy_px - keep_px, K.height_px - 1 - K.cy_px - keep_px}};
+  for (int a = 0; a < 2; ++a) {
+    if (std::abs(d[a]) < 1e-12) continue;
+    s_px = std::min(s_px, (d[a] > 0 ? room[a][1] : room[a][0]) / std::abs(d[a]));
+  }
+  if (!(s_px > 0.0)) throw std::invalid_argument("handoff: the small target does not fit in the image at this height");
+  // Target in body axes: image right = body right (u = cx + fx·y/h), image up = body
+  // forward (v = cy − fy·x/h); the UAV is the opposite offset, rotated into NED by the yaw.
+  const Eigen::Vector2d target_body(s_px * std::cos(th) * spec.height_m / K.fy_px,
+                                    s_px * std::sin(th) * spec.height_m / K.fx_px);
+  const double yaw = spec.yaw_deg * kDeg;
+  const Eigen::Vector2d target_ne(std::cos(yaw) * target_body.x() - std::sin(yaw) * target_body.y(),
+                                  std::sin(yaw) * target_body.x() + std::cos(yaw) * target_body.y());
+  return -target_ne;
+}
 
 struct Keyframe {
   double t_s;
@@ -180,9 +310,25 @@ class KeyframeTrajectory final : public Trajectory {
 
 }  // namespace
 
+double TrapezoidMove::duration_s() const noexcept {
+  const double t_acc = speed / accel;
+  if (accel * t_acc * t_acc >= distance) return 2.0 * std::sqrt(distance / accel);  // triangle
+  return 2.0 * t_acc + (distance - accel * t_acc * t_acc) / speed;
+}
+
+double TrapezoidMove::at(double t) const noexcept {
+  if (t <= 0.0) return 0.0;
+  const double total = duration_s();
+  if (t >= total) return distance;
+  const double t_acc = std::min(speed / accel, 0.5 * total);
+  if (t < t_acc) return 0.5 * accel * t * t;
+  if (t > total - t_acc) return distance - 0.5 * accel * (total - t) * (total - t);
+  return 0.5 * accel * t_acc * t_acc + accel * t_acc * (t - t_acc);
+}
+
 std::optional<ScenarioKind> scenario_from_string(std::string_view s) noexcept {
   for (auto k : {ScenarioKind::hover, ScenarioKind::landing, ScenarioKind::leave, ScenarioKind::no_target,
-                 ScenarioKind::keyframes})
+                 ScenarioKind::keyframes, ScenarioKind::climb, ScenarioKind::handoff})
     if (to_string(k) == s) return k;
   if (s == "no_target") return ScenarioKind::no_target;
   return std::nullopt;
@@ -195,6 +341,8 @@ std::string_view to_string(ScenarioKind k) noexcept {
     case ScenarioKind::leave: return "leave";
     case ScenarioKind::no_target: return "no-target";
     case ScenarioKind::keyframes: return "keyframes";
+    case ScenarioKind::climb: return "climb";
+    case ScenarioKind::handoff: return "handoff";
   }
   return "?";
 }
@@ -221,8 +369,39 @@ std::unique_ptr<Trajectory> load_keyframes(const std::string& path) {
 std::unique_ptr<Trajectory> make_trajectory(const ScenarioSpec& spec, const geometry::CameraModel& camera) {
   if (spec.kind == ScenarioKind::keyframes) return load_keyframes(spec.keyframes_path);
   if (!(spec.duration_s > 0.0)) throw std::invalid_argument("scenario: duration must be > 0 s");
+  if (spec.yaw_sweep_deg != 0.0 &&
+      !(spec.yaw_rate_deg_s > 0.0 && spec.yaw_accel_deg_s2 > 0.0 && spec.yaw_dwell_s >= 0.0 &&
+        std::isfinite(spec.yaw_sweep_deg)))
+    throw std::invalid_argument("yaw sweeps: need yaw rate > 0, yaw acceleration > 0 and dwell >= 0");
   Rng rng(Rng::derive(spec.seed, 10));
   switch (spec.kind) {
+    case ScenarioKind::climb: {
+      if (!(spec.start_height_m > 0.0 && spec.end_height_m > 0.0 && spec.start_height_m != spec.end_height_m))
+        throw std::invalid_argument("climb: need start and end heights > 0 that differ");
+      if (!(spec.climb_rate_m_s > 0.0 && spec.climb_accel_m_s2 > 0.0))
+        throw std::invalid_argument("climb: need climb rate > 0 and climb acceleration > 0");
+      auto traj = std::make_unique<ClimbTrajectory>(spec, rng);
+      const TrapezoidMove move{std::abs(spec.end_height_m - spec.start_height_m), spec.climb_rate_m_s,
+                               spec.climb_accel_m_s2};
+      if (move.duration_s() > ClimbTrajectory::kMoveShare * spec.duration_s) {
+        throw std::invalid_argument("climb: each move takes " + std::to_string(move.duration_s()) +
+                                    " s, more than 35 % of the flight: need a duration of at least " +
+                                    std::to_string(move.duration_s() / ClimbTrajectory::kMoveShare) + " s");
+      }
+      return traj;
+    }
+    case ScenarioKind::handoff: {
+      if (!(spec.height_m > 0.0)) throw std::invalid_argument("scenario: height must be > 0 m");
+      if (!(spec.handoff_speed_m_s > 0.0 && spec.handoff_accel_m_s2 > 0.0 && spec.handoff_hold_s >= 0.0 &&
+            spec.handoff_margin_px >= 0.0 && spec.small_target_size_m > 0.0))
+        throw std::invalid_argument("handoff: need speed > 0, acceleration > 0, hold >= 0, margin >= 0");
+      auto traj = std::make_unique<HandoffTrajectory>(spec, rng, handoff_excursion(spec, camera));
+      if (traj->end_s() > spec.duration_s) {
+        throw std::invalid_argument("handoff: out, hold and back end at " + std::to_string(traj->end_s()) +
+                                    " s, after the flight's end: give a longer duration");
+      }
+      return traj;
+    }
     case ScenarioKind::landing:
       if (!(spec.start_height_m > spec.end_height_m && spec.end_height_m > 0.0))
         throw std::invalid_argument("landing: need start height > end height > 0");

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 #include <unistd.h>
 
@@ -311,9 +312,125 @@ TEST(Flight, GainScheduleChangesExposureInSteps) {
 
 TEST(Flight, ScenarioNamesRoundTrip) {
   for (auto k : {ScenarioKind::hover, ScenarioKind::landing, ScenarioKind::leave, ScenarioKind::no_target,
-                 ScenarioKind::keyframes})
+                 ScenarioKind::keyframes, ScenarioKind::climb, ScenarioKind::handoff})
     EXPECT_EQ(scenario_from_string(to_string(k)), k);
   EXPECT_FALSE(scenario_from_string("crash").has_value());
+}
+
+TEST(Flight, TrapezoidMoveReachesItsSpeedAndDistance) {
+  const TrapezoidMove m{10.0, 4.0, 2.0};  // 2 s to 4 m/s (4 m), 0.5 s cruise, 2 s braking
+  EXPECT_NEAR(m.duration_s(), 4.5, 1e-12);
+  EXPECT_EQ(m.at(-1.0), 0.0);
+  EXPECT_NEAR(m.at(1.0), 1.0, 1e-12);
+  EXPECT_NEAR(m.at(2.25), 5.0, 1e-12);
+  EXPECT_EQ(m.at(9.0), 10.0);
+  double peak = 0.0, prev = 0.0;
+  for (double t = 0.01; t <= 4.5; t += 0.01) {
+    peak = std::max(peak, (m.at(t) - prev) / 0.01);
+    prev = m.at(t);
+  }
+  EXPECT_NEAR(peak, 4.0, 0.02);
+  const TrapezoidMove tri{1.0, 4.0, 2.0};  // too short for 4 m/s: a triangle
+  EXPECT_NEAR(tri.duration_s(), 2.0 * std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(tri.at(tri.duration_s() / 2), 0.5, 1e-12);
+}
+
+TEST(Flight, YawSweepsFollowTheirRateAndAccelerationLimits) {
+  ScenarioSpec spec;
+  spec.height_m = 100.0;
+  spec.duration_s = 10.0;
+  spec.drift_scale = 0.0;
+  spec.yaw_deg = 170.0;
+  spec.yaw_sweep_deg = 124.0;
+  spec.yaw_rate_deg_s = 150.0;
+  spec.yaw_accel_deg_s2 = 270.0;
+  spec.yaw_dwell_s = 0.5;
+  const auto traj = make_trajectory(spec, camera());
+  const double dt = 0.002;
+  double max_rate = 0.0, max_acc = 0.0, prev_rate = 0.0, lo = 1e9, hi = -1e9;
+  for (double t = 0.0; t < 10.0; t += dt) {
+    const double y0 = traj->pose(t).attitude.yaw_rad, y1 = traj->pose(t + dt).attitude.yaw_rad;
+    const double rate = geometry::wrap_pi(y1 - y0) / dt;
+    max_rate = std::max(max_rate, std::abs(rate));
+    if (t > 0.0) max_acc = std::max(max_acc, std::abs(rate - prev_rate) / dt);
+    prev_rate = rate;
+    const double rel = geometry::wrap_pi(y0 - spec.yaw_deg * kDeg);
+    lo = std::min(lo, rel), hi = std::max(hi, rel);
+  }
+  EXPECT_NEAR(max_rate / kDeg, 150.0, 1.0);
+  EXPECT_LT(max_acc / kDeg, 275.0);
+  // Swings between the start and start + 124° (crossing ±180° on the way).
+  EXPECT_NEAR(lo / kDeg, 0.0, 0.01);
+  EXPECT_NEAR(hi / kDeg, 124.0, 0.01);
+  EXPECT_EQ(traj->pose(0.5).attitude.yaw_rad, geometry::wrap_pi(170.0 * kDeg));  // before the first sweep
+}
+
+TEST(Flight, ClimbGoesUpAtItsRateAndComesBack) {
+  ScenarioSpec spec;
+  spec.kind = ScenarioKind::climb;
+  spec.start_height_m = 20.0;
+  spec.end_height_m = 60.0;
+  spec.climb_rate_m_s = 8.0;
+  spec.climb_accel_m_s2 = 2.0;
+  spec.duration_s = 30.0;
+  spec.drift_scale = 0.0;
+  const auto traj = make_trajectory(spec, camera());
+  auto h = [&](double t) { return -traj->pose(t).uav_from_target_ned_m.z(); };
+  EXPECT_NEAR(h(0.0), 20.0, 1e-9);
+  EXPECT_NEAR(h(0.5 * 30.0), 60.0, 1e-9);
+  EXPECT_NEAR(h(30.0), 20.0, 1e-9);
+  double max_up = 0.0, max_down = 0.0;
+  for (double t = 0.0; t < 30.0; t += 0.05) {
+    const double v = (h(t + 0.05) - h(t)) / 0.05;
+    max_up = std::max(max_up, v);
+    max_down = std::min(max_down, v);
+  }
+  EXPECT_NEAR(max_up, 8.0, 0.01);
+  EXPECT_NEAR(max_down, -8.0, 0.01);
+  spec.duration_s = 10.0;  // 9 s per move do not fit into 35 % of 10 s
+  EXPECT_THROW(make_trajectory(spec, camera()), std::invalid_argument);
+}
+
+TEST(Flight, HandoffTakesTheBigTargetOutWhileTheSmallOneStaysInView) {
+  const auto cam = camera();
+  const geometry::LocalFrame frame({47.0, 8.0, 500.0});
+  TargetPlacement target;  // big 3 m, small 0.16 m
+  for (double dir : {0.0, 90.0, 135.0, 250.0}) {
+    ScenarioSpec spec;
+    spec.kind = ScenarioKind::handoff;
+    spec.height_m = 8.0;
+    spec.duration_s = 20.0;
+    spec.drift_scale = 0.0;
+    spec.yaw_deg = 40.0;
+    spec.handoff_dir_deg = dir;
+    spec.handoff_speed_m_s = 1.5;
+    spec.handoff_margin_px = 6.0;
+    const auto traj = make_trajectory(spec, cam);
+    const auto& K = cam.intrinsics();
+    bool big_cut = false;
+    double closest_small_px = 1e9;
+    for (double t = 0.0; t <= 20.0; t += 0.05) {
+      const auto row = truth_row(0, traj->pose(t), cam, geometry::Mount{}, frame, target);
+      ASSERT_TRUE(row.target_px && row.target_size_px);
+      const Eigen::Vector2d c = *row.target_px;
+      const double border = std::min({c.x(), c.y(), K.width_px - 1 - c.x(), K.height_px - 1 - c.y()});
+      const double small_half_diag = *row.target_size_px * 0.16 / 3.0 * std::numbers::sqrt2 / 2.0;
+      closest_small_px = std::min(closest_small_px, border - small_half_diag);
+      big_cut = big_cut || border < *row.target_size_px * std::numbers::sqrt2 / 2.0;
+      if (t < 0.2 * 20.0) {
+        EXPECT_LT((c - Eigen::Vector2d(K.cx_px, K.cy_px)).norm(), 1e-6);
+      }
+    }
+    EXPECT_TRUE(big_cut) << dir;
+    EXPECT_NEAR(closest_small_px, 6.0, 0.5) << dir;  // the planned margin (level camera, no drift)
+    // The target moved towards the asked image direction.
+    const auto far = truth_row(0, traj->pose(0.2 * 20.0 + 5.0), cam, geometry::Mount{}, frame, target);
+    const Eigen::Vector2d d = *far.target_px - Eigen::Vector2d(K.cx_px, K.cy_px);
+    EXPECT_NEAR(geometry::wrap_pi(std::atan2(d.x(), -d.y()) - dir * kDeg), 0.0, 1e-6) << dir;
+    // ... and back at the end.
+    const auto end = truth_row(0, traj->pose(20.0), cam, geometry::Mount{}, frame, target);
+    EXPECT_LT((*end.target_px - Eigen::Vector2d(K.cx_px, K.cy_px)).norm(), 1e-6) << dir;
+  }
 }
 
 }  // namespace

@@ -59,6 +59,11 @@ struct Args {
   bool no_distractors = false;
   bool shadow_on_target = false;
   int max_supersample = 8;
+  double yaw_sweep_deg = 0.0, yaw_rate_deg_s = 90.0, yaw_accel_deg_s2 = 270.0, yaw_dwell_s = 1.0,
+         yaw_sweep_start_s = 1.0;
+  double climb_rate_m_s = 4.0, climb_accel_m_s2 = 2.0;
+  double handoff_speed_m_s = 1.0, handoff_accel_m_s2 = 1.0, handoff_dir_deg = 90.0, handoff_margin_px = 24.0,
+         handoff_hold_s = 2.0;
 };
 
 std::string number(double v, int decimals = 9) {
@@ -126,7 +131,9 @@ void write_calibration(const std::string& path, const tvp::geometry::Intrinsics&
 int run(const Args& a) {
   using namespace tvp;
   const auto kind = sim::scenario_from_string(a.scenario);
-  if (!kind) throw std::runtime_error("--scenario " + a.scenario + ": expected hover, landing, leave, no-target or keyframes");
+  if (!kind)
+    throw std::runtime_error("--scenario " + a.scenario +
+                             ": expected hover, landing, leave, no-target, keyframes, climb or handoff");
   if (a.noise_model != "paper" && a.noise_model != "none")
     throw std::runtime_error("--noise-model " + a.noise_model + ": expected paper or none");
   if (*kind == sim::ScenarioKind::keyframes && a.keyframes.empty())
@@ -162,7 +169,24 @@ int run(const Args& a) {
   spec.drift_scale = a.drift;
   spec.keyframes_path = a.keyframes;
   spec.seed = a.seed;
-  spec.duration_s = a.duration_s > 0 ? a.duration_s : (*kind == sim::ScenarioKind::landing ? 60.0 : 10.0);
+  spec.yaw_sweep_deg = a.yaw_sweep_deg;
+  spec.yaw_rate_deg_s = a.yaw_rate_deg_s;
+  spec.yaw_accel_deg_s2 = a.yaw_accel_deg_s2;
+  spec.yaw_dwell_s = a.yaw_dwell_s;
+  spec.yaw_sweep_start_s = a.yaw_sweep_start_s;
+  spec.climb_rate_m_s = a.climb_rate_m_s;
+  spec.climb_accel_m_s2 = a.climb_accel_m_s2;
+  spec.handoff_speed_m_s = a.handoff_speed_m_s;
+  spec.handoff_accel_m_s2 = a.handoff_accel_m_s2;
+  spec.handoff_dir_deg = a.handoff_dir_deg;
+  spec.handoff_margin_px = a.handoff_margin_px;
+  spec.handoff_hold_s = a.handoff_hold_s;
+  spec.small_target_size_m = cfg.target.small_size_m;
+  spec.duration_s = a.duration_s > 0 ? a.duration_s
+                                     : (*kind == sim::ScenarioKind::landing  ? 60.0
+                                        : *kind == sim::ScenarioKind::climb  ? 30.0
+                                        : *kind == sim::ScenarioKind::handoff ? 20.0
+                                                                              : 10.0);
   const auto trajectory = sim::make_trajectory(spec, camera);
   const double duration_s =
       *kind == sim::ScenarioKind::keyframes && a.duration_s <= 0 ? trajectory->duration_s() : spec.duration_s;
@@ -268,20 +292,41 @@ int main(int argc, char** argv) {
   Args a;
   CLI::App app{"tvp-sim: render a synthetic flight into a recording directory (video, frames.csv, telemetry.csv, "
                "truth.csv, config.toml)"};
-  app.add_option("--scenario", a.scenario, "hover | landing | leave | no-target | keyframes")->capture_default_str();
+  app.add_option("--scenario", a.scenario, "hover | landing | leave | no-target | keyframes | climb | handoff")
+      ->capture_default_str();
   app.add_option("--out", a.out, "recording directory to create (must not hold a recording)")->required();
   app.add_option("--config", a.config, "tvpd.toml-schema file for [camera] [mount] [target] [survey] (default: built-in defaults)");
   app.add_option("--set", a.sets, "override a config key: section.key=value (repeatable)");
   app.add_option("--width", a.width_px, "image width, px (overrides [camera] width_px)");
   app.add_option("--height", a.height_px, "image height, px (overrides [camera] height_px)");
   app.add_option("--fps", a.fps, "frame rate, Hz")->capture_default_str();
-  app.add_option("--duration-s", a.duration_s, "flight length, s (default 10; landing 60; keyframes: their span)");
+  app.add_option("--duration-s", a.duration_s, "flight length, s (default 10; landing 60; climb 30; handoff 20; keyframes: their span)");
   app.add_option("--seed", a.seed, "random seed (scene, motion, noise)")->capture_default_str();
   app.add_option("--noise-model", a.noise_model, "telemetry errors: paper (attitude ±0.2°, baro ±10 m high up) | none")
       ->capture_default_str();
-  app.add_option("--height-m", a.height_m, "hover / leave / no-target height above the target, m")->capture_default_str();
-  app.add_option("--start-height-m", a.start_height_m, "landing: start height, m")->capture_default_str();
-  app.add_option("--end-height-m", a.end_height_m, "landing: end height, m")->capture_default_str();
+  app.add_option("--height-m", a.height_m, "hover / leave / no-target / handoff height above the target, m")->capture_default_str();
+  app.add_option("--start-height-m", a.start_height_m, "landing, climb: start height, m")->capture_default_str();
+  app.add_option("--end-height-m", a.end_height_m, "landing, climb: end height, m")->capture_default_str();
+  app.add_option("--climb-rate-m-s", a.climb_rate_m_s, "climb: vertical speed of each move, m/s")->capture_default_str();
+  app.add_option("--climb-accel-m-s2", a.climb_accel_m_s2, "climb: vertical acceleration, m/s²")->capture_default_str();
+  app.add_option("--yaw-sweep-deg", a.yaw_sweep_deg,
+                 "yaw sweeps of this size (signed), back and forth, on top of any scenario but keyframes (0 = none)")
+      ->capture_default_str();
+  app.add_option("--yaw-rate-deg-s", a.yaw_rate_deg_s, "yaw sweeps: peak yaw rate, deg/s")->capture_default_str();
+  app.add_option("--yaw-accel-deg-s2", a.yaw_accel_deg_s2, "yaw sweeps: yaw acceleration, deg/s²")->capture_default_str();
+  app.add_option("--yaw-dwell-s", a.yaw_dwell_s, "yaw sweeps: pause between sweeps, s")->capture_default_str();
+  app.add_option("--yaw-sweep-start-s", a.yaw_sweep_start_s, "yaw sweeps: time of the first sweep, s")
+      ->capture_default_str();
+  app.add_option("--handoff-speed-m-s", a.handoff_speed_m_s, "handoff: horizontal speed, m/s")->capture_default_str();
+  app.add_option("--handoff-accel-m-s2", a.handoff_accel_m_s2, "handoff: horizontal acceleration, m/s²")
+      ->capture_default_str();
+  app.add_option("--handoff-dir-deg", a.handoff_dir_deg,
+                 "handoff: image direction the target moves to (0 = up, 90 = right), deg")
+      ->capture_default_str();
+  app.add_option("--handoff-margin-px", a.handoff_margin_px,
+                 "handoff: closest the small target's circumscribed circle comes to the border, px")
+      ->capture_default_str();
+  app.add_option("--handoff-hold-s", a.handoff_hold_s, "handoff: time spent at the border, s")->capture_default_str();
   app.add_option("--yaw-deg", a.yaw_deg, "initial UAV heading, deg")->capture_default_str();
   app.add_option("--rock-deg", a.rock_deg, "extra roll/pitch rocking amplitude, deg")->capture_default_str();
   app.add_option("--rock-hz", a.rock_hz, "rocking frequency, Hz")->capture_default_str();

@@ -36,6 +36,8 @@ enum class ScenarioKind : std::uint8_t {
   leave,      ///< hover, then fly far enough sideways that the target leaves the image, and back
   no_target,  ///< hover over a scene without the target
   keyframes,  ///< a path from a keyframe CSV, linearly interpolated
+  climb,      ///< hover, climb or descend to end_height_m at climb_rate_m_s, hover, back to start_height_m
+  handoff,    ///< hover low and drift so that the big target leaves the image while the small one stays in it
 };
 std::optional<ScenarioKind> scenario_from_string(std::string_view s) noexcept;
 std::string_view to_string(ScenarioKind k) noexcept;
@@ -52,9 +54,54 @@ struct ScenarioSpec {
   double drift_scale = 1.0;
   std::string keyframes_path;  ///< keyframes: CSV t_s,north_m,east_m,down_m,roll_deg,pitch_deg,yaw_deg
   std::uint64_t seed = 1;
+
+  /// Yaw sweeps added to hover, landing, leave, climb and handoff (0 = none): from
+  /// yaw_sweep_start_s on, the planned yaw swings by yaw_sweep_deg (signed: the first sweep's
+  /// direction) and back again, over and over, with yaw_dwell_s between sweeps; each sweep
+  /// accelerates at yaw_accel_deg_s2 up to yaw_rate_deg_s and brakes the same way (a
+  /// trapezoidal rate profile, as a multicopter's yaw controller with rate and acceleration
+  /// limits flies it; ArduPilot's defaults are ~200°/s and ~270°/s²).
+  double yaw_sweep_deg = 0.0;
+  double yaw_rate_deg_s = 90.0;
+  double yaw_accel_deg_s2 = 270.0;
+  double yaw_dwell_s = 1.0;
+  double yaw_sweep_start_s = 1.0;
+
+  /// climb: from start_height_m to end_height_m (up or down) at climb_rate_m_s with
+  /// climb_accel_m_s2, starting at 15 % of the flight; back to start_height_m from 55 %.
+  /// Each move must fit into 35 % of the flight (else make_trajectory throws).
+  double climb_rate_m_s = 4.0;
+  double climb_accel_m_s2 = 2.0;
+
+  /// handoff: hover at height_m; from 20 % of the flight the UAV flies horizontally at
+  /// handoff_speed_m_s (accelerating at handoff_accel_m_s2) so that the target moves
+  /// towards the image border in the image direction handoff_dir_deg (0 = image up, 90 =
+  /// image right, as the detector's target angle), until the small target's circumscribed
+  /// circle is handoff_margin_px from that border (the big target is then cut by the border
+  /// or out of the image); it stays handoff_hold_s and comes back the same way. The path is
+  /// planned for a level camera; the drift, tilt and wander of every scenario come on top,
+  /// so the margin must cover them (or use drift_scale 0).
+  double handoff_speed_m_s = 1.0;
+  double handoff_accel_m_s2 = 1.0;
+  double handoff_dir_deg = 90.0;
+  double handoff_margin_px = 24.0;
+  double handoff_hold_s = 2.0;
+  /// The small target's printed side, metres (handoff: how close to the border it may go).
+  double small_target_size_m = 0.16;
 };
 
-/// Builds the scenario's trajectory. camera is needed by `leave` (how far is out of view).
+/// A rest-to-rest move over distance (> 0) with a trapezoidal speed profile: accelerate at
+/// accel up to speed, cruise, brake at accel (a triangle when the distance is too short to
+/// reach the speed).
+struct TrapezoidMove {
+  double distance = 0.0, speed = 1.0, accel = 1.0;
+  double duration_s() const noexcept;
+  /// Distance covered t_s after the start, clamped to [0, distance].
+  double at(double t_s) const noexcept;
+};
+
+/// Builds the scenario's trajectory. camera is needed by `leave` and `handoff` (how far is
+/// out of view).
 /// Throws std::runtime_error naming the keyframe file (line, column) when it is invalid.
 std::unique_ptr<Trajectory> make_trajectory(const ScenarioSpec& spec, const geometry::CameraModel& camera);
 
