@@ -302,17 +302,31 @@ void read_telemetry(const Context& ctx, const toml::table& root, TelemetryConfig
 
 void read_height(const Context& ctx, const toml::table& root, HeightConfig& h) {
   Section s(ctx, &root, "height");
+  h.mode = s.string("mode", h.mode, {"fused", "vision_below"});
   h.vision_below_m = s.number("vision_below_m", h.vision_below_m, at_least(0.0));
   h.vision_min_size_px = s.number("vision_min_size_px", h.vision_min_size_px, above(0.0));
   h.baro_stale_ms = s.number("baro_stale_ms", h.baro_stale_ms, above(0.0));
+  h.baro_bias_time_s = s.number("baro_bias_time_s", h.baro_bias_time_s, above(0.0));
+  h.baro_white_fraction = s.number("baro_white_fraction", h.baro_white_fraction, Range{0.0, 1.0, true, false});
+  h.vision_noise_px = s.number("vision_noise_px", h.vision_noise_px, above(0.0));
+  h.vision_bias_px = s.number("vision_bias_px", h.vision_bias_px, at_least(0.0));
   s.finish();
 }
 
 void read_smoothing(const Context& ctx, const toml::table& root, SmoothingConfig& m) {
   Section s(ctx, &root, "smoothing");
+  m.mode = s.string("mode", m.mode, {"predict", "paper_step"});
   m.step_h_m = s.number("step_h_m", m.step_h_m, above(0.0));
   m.step_v_m = s.number("step_v_m", m.step_v_m, above(0.0));
   m.step_yaw_deg = s.number("step_yaw_deg", m.step_yaw_deg, Range{0.0, 180.0, true, false});
+  m.velocity_change_h_m_s = s.number("velocity_change_h_m_s", m.velocity_change_h_m_s, above(0.0));
+  m.velocity_change_v_m_s = s.number("velocity_change_v_m_s", m.velocity_change_v_m_s, above(0.0));
+  m.max_correction_h_m_s = s.number("max_correction_h_m_s", m.max_correction_h_m_s, above(0.0));
+  m.max_correction_v_m_s = s.number("max_correction_v_m_s", m.max_correction_v_m_s, above(0.0));
+  m.fc_yaw_drift_deg = s.number("fc_yaw_drift_deg", m.fc_yaw_drift_deg, above(0.0));
+  m.fc_yaw_scale_error = s.number("fc_yaw_scale_error", m.fc_yaw_scale_error, between(0.0, 1.0));
+  m.fc_yaw_noise_deg = s.number("fc_yaw_noise_deg", m.fc_yaw_noise_deg, at_least(0.0));
+  m.max_yaw_correction_deg_s = s.number("max_yaw_correction_deg_s", m.max_yaw_correction_deg_s, above(0.0));
   m.reset_after_loss_s = s.number("reset_after_loss_s", m.reset_after_loss_s, at_least(0.0));
   m.hold_s = s.number("hold_s", m.hold_s, at_least(0.0));
   m.max_speed_m_s = s.number("max_speed_m_s", m.max_speed_m_s, above(0.0));

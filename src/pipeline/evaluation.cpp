@@ -60,7 +60,7 @@ Evaluation evaluate(const std::vector<Fix>& fixes, const ReferenceTrack& referen
   Evaluation ev;
   ev.fixes = fixes.size();
   std::vector<double> h, v, yaw;
-  std::size_t within = 0;
+  std::size_t within = 0, within_v = 0, within_yaw = 0;
   for (const Fix& f : fixes) {
     if (!f.valid) continue;
     ++ev.valid;
@@ -75,8 +75,12 @@ Evaluation evaluate(const std::vector<Fix>& fixes, const ReferenceTrack& referen
     e.vertical_m = std::abs(f.uav_ned_m.z() - ref->uav_ned_m.z());
     if (f.yaw_valid && ref->yaw_rad) e.heading_deg = std::abs(geometry::wrap_pi(f.yaw_rad - *ref->yaw_rad)) * kRadToDeg;
     e.sigma_h_m = f.sigma_h_m;
+    e.sigma_v_m = f.sigma_v_m;
+    e.sigma_yaw_deg = f.sigma_yaw_rad * kRadToDeg;
     // σ_h is per axis; the 2-D error's 3σ circle is ≈ 3·√2·σ_h for equal axes.
     if (e.horizontal_m <= 3.0 * std::numbers::sqrt2 * f.sigma_h_m) ++within;
+    if (e.vertical_m <= 3.0 * f.sigma_v_m) ++within_v;
+    if (e.heading_deg && *e.heading_deg <= 3.0 * e.sigma_yaw_deg) ++within_yaw;
     h.push_back(e.horizontal_m);
     v.push_back(e.vertical_m);
     if (e.heading_deg) yaw.push_back(*e.heading_deg);
@@ -87,6 +91,8 @@ Evaluation evaluate(const std::vector<Fix>& fixes, const ReferenceTrack& referen
   ev.vertical_m = error_stats(v);
   ev.heading_deg = error_stats(yaw);
   ev.within_3sigma = ev.matched == 0 ? 0.0 : static_cast<double>(within) / static_cast<double>(ev.matched);
+  ev.within_3sigma_v = ev.matched == 0 ? 0.0 : static_cast<double>(within_v) / static_cast<double>(ev.matched);
+  ev.within_3sigma_yaw = yaw.empty() ? 0.0 : static_cast<double>(within_yaw) / static_cast<double>(yaw.size());
 
   for (std::size_t i = 0; i < band_edges_m.size(); ++i) {
     HeightBand b;

@@ -165,7 +165,7 @@ TEST(Config, OutOfRangeValue) {
 
 TEST(Config, UnknownKeyIsAnError) {
   const std::string e = error_of("[smoothing]\nstep_h_m = 0.3\nstep_hm = 0.3\n");
-  EXPECT_EQ(e.rfind("t.toml:3: [smoothing] step_hm: unknown key (known keys: step_h_m, ", 0), 0u) << e;
+  EXPECT_EQ(e.rfind("t.toml:3: [smoothing] step_hm: unknown key (known keys: mode, step_h_m, ", 0), 0u) << e;
 }
 
 TEST(Config, UnknownSectionIsAnError) {

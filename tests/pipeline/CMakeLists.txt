@@ -1,5 +1,5 @@
 tvp_add_test(test_pipeline_units
-  SOURCES test_telemetry_buffer.cpp test_smoother.cpp test_evaluation.cpp
+  SOURCES test_telemetry_buffer.cpp test_smoother.cpp test_heading_filter.cpp test_height_filter.cpp test_evaluation.cpp
   DEPS tvp::pipeline)
 if(TARGET tvp::sim AND TARGET tvp::config)
   tvp_add_test(test_pipeline

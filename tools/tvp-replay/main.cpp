@@ -37,6 +37,7 @@
 #include "tvp/output/fix_outputs.hpp"
 #include "tvp/pipeline/evaluation.hpp"
 #include "tvp/pipeline/pipeline.hpp"
+#include "tvp/pipeline/telemetry_floor.hpp"
 #include "tvp/recording/files.hpp"
 #include "tvp/recording/frames.hpp"
 #include "tvp/recording/recording.hpp"
@@ -377,6 +378,16 @@ int run(const Options& o) {
 
   std::optional<tvp::pipeline::Evaluation> eval;
   if (reference) eval = tvp::pipeline::evaluate(fixes, *reference);
+  // A renderer truth (true attitude per frame) also gives the telemetry-only floor.
+  std::optional<tvp::pipeline::TelemetryFloor> floor;
+  if (reference) {
+    std::vector<tvp::pipeline::TruthPose> poses;
+    for (const auto& r : in.truth) {
+      if (!r.uav_ned_m || !r.roll_rad || !r.pitch_rad || !r.yaw_rad) continue;
+      poses.push_back({r.t_ns, *r.uav_ned_m, {*r.roll_rad, *r.pitch_rad, *r.yaw_rad}});
+    }
+    if (!poses.empty()) floor = tvp::pipeline::telemetry_floor(cfg, in.telemetry.attitude, in.telemetry.height, poses);
+  }
 
   tvp::replay::RunInfo info;
   info.recording = o.recording;
@@ -387,7 +398,7 @@ int run(const Options& o) {
   info.height_px = grey.rows;
   info.wall_s = wall_s;
   info.hold_s = cfg.smoothing.hold_s;
-  const nlohmann::json summary = tvp::replay::make_summary(info, fixes, facts, eval, visibility);
+  const nlohmann::json summary = tvp::replay::make_summary(info, fixes, facts, eval, visibility, floor);
   const std::string table = tvp::replay::summary_table(summary);
   {
     std::ofstream js(out.staged("summary.json"));

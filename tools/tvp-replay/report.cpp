@@ -110,7 +110,8 @@ std::string fmt(const char* f, double v) {
 }  // namespace
 
 json make_summary(const RunInfo& info, const std::vector<Fix>& fixes, const std::vector<FrameFacts>& facts,
-                  const std::optional<pipeline::Evaluation>& eval, const std::optional<Visibility>& vis) {
+                  const std::optional<pipeline::Evaluation>& eval, const std::optional<Visibility>& vis,
+                  const std::optional<pipeline::TelemetryFloor>& floor) {
   std::size_t detections = 0, valid = 0;
   std::map<std::string, std::size_t> modes{{"full", 0}, {"tracking", 0}, {"growing", 0}};
   std::map<std::string, std::size_t> targets{{"big", 0}, {"small", 0}};
@@ -169,15 +170,25 @@ json make_summary(const RunInfo& info, const std::vector<Fix>& fixes, const std:
     r["vertical_m"] = stats_json(eval->vertical_m);
     r["heading_deg"] = stats_json(eval->heading_deg);
     r["within_3sigma"] = eval->within_3sigma;
+    r["within_3sigma_v"] = eval->within_3sigma_v;
+    r["within_3sigma_yaw"] = eval->within_3sigma_yaw;
     json bands = json::array();
-    for (const pipeline::HeightBand& b : eval->bands) {
-      bands.push_back(json{{"lo_m", b.lo_m},
-                           {"hi_m", std::isfinite(b.hi_m) ? json(b.hi_m) : json(nullptr)},
-                           {"horizontal_m", stats_json(b.horizontal_m)},
-                           {"vertical_m", stats_json(b.vertical_m)},
-                           {"heading_deg", stats_json(b.heading_deg)}});
+    for (std::size_t i = 0; i < eval->bands.size(); ++i) {
+      const pipeline::HeightBand& b = eval->bands[i];
+      json jb{{"lo_m", b.lo_m},
+              {"hi_m", std::isfinite(b.hi_m) ? json(b.hi_m) : json(nullptr)},
+              {"horizontal_m", stats_json(b.horizontal_m)},
+              {"vertical_m", stats_json(b.vertical_m)},
+              {"heading_deg", stats_json(b.heading_deg)}};
+      if (floor && i < floor->bands.size()) jb["horizontal_floor_m"] = stats_json(floor->bands[i].horizontal_m);
+      bands.push_back(jb);
     }
     r["height_bands"] = bands;
+    if (floor) {
+      // The horizontal error a perfect detector would leave with this telemetry
+      // (pipeline/telemetry_floor.hpp), over the frames showing the target.
+      r["telemetry_floor"] = json{{"frames", floor->frames}, {"horizontal_m", stats_json(floor->horizontal_m)}};
+    }
     s["reference"] = r;
   }
   if (vis) s["visibility"] = visibility_json(fixes, *vis, info.hold_s);
@@ -220,8 +231,17 @@ std::string summary_table(const json& s) {
     row("horizontal m", r["horizontal_m"]);
     row("vertical m", r["vertical_m"]);
     row("heading deg", r["heading_deg"]);
-    os << "              within 3 sigma  " << fmt("%.1f %%", 100.0 * d(r["within_3sigma"])) << "\n";
-    os << "  by height   band (m)        n      horiz RMS   vert RMS   heading RMS\n";
+    os << "              within 3 sigma  " << fmt("%.1f %%", 100.0 * d(r["within_3sigma"])) << " horizontal, "
+       << fmt("%.1f %%", 100.0 * d(r["within_3sigma_v"])) << " vertical, "
+       << fmt("%.1f %%", 100.0 * d(r["within_3sigma_yaw"])) << " heading\n";
+    const bool has_floor = r.contains("telemetry_floor");
+    if (has_floor) {
+      os << "              telemetry-only floor (perfect detector): horizontal RMS "
+         << fmt("%.3f", d(r["telemetry_floor"]["horizontal_m"]["rms"])) << ", p95 "
+         << fmt("%.3f", d(r["telemetry_floor"]["horizontal_m"]["p95"])) << " m\n";
+    }
+    os << "  by height   band (m)        n      horiz RMS   vert RMS   heading RMS" << (has_floor ? "   horiz p95 / floor p95" : "")
+       << "\n";
     for (const json& b : r["height_bands"]) {
       if (b["horizontal_m"]["count"].get<std::size_t>() == 0) continue;
       char band[40];
@@ -231,10 +251,15 @@ std::string summary_table(const json& s) {
         std::snprintf(band, sizeof band, "%g - %g", d(b["lo_m"]), d(b["hi_m"]));
       }
       char line[160];
-      std::snprintf(line, sizeof line, "              %-12s %6zu %10.3f %10.3f %12.3f\n", band,
+      std::snprintf(line, sizeof line, "              %-12s %6zu %10.3f %10.3f %12.3f", band,
                     b["horizontal_m"]["count"].get<std::size_t>(), d(b["horizontal_m"]["rms"]),
                     d(b["vertical_m"]["rms"]), d(b["heading_deg"]["rms"]));
       os << line;
+      if (b.contains("horizontal_floor_m")) {
+        std::snprintf(line, sizeof line, "   %8.3f / %.3f", d(b["horizontal_m"]["p95"]), d(b["horizontal_floor_m"]["p95"]));
+        os << line;
+      }
+      os << "\n";
     }
   }
   if (s.contains("visibility")) {

@@ -11,6 +11,7 @@
 
 #include "tvp/core/fix.hpp"
 #include "tvp/pipeline/evaluation.hpp"
+#include "tvp/pipeline/telemetry_floor.hpp"
 
 namespace tvp::replay {
 
@@ -37,8 +38,10 @@ struct Visibility {
   std::vector<bool> fully_visible;  ///< the whole big target is (at any rotation)
 };
 
+/// floor: the telemetry-only floor (renderer truth only), reported beside the accuracy.
 nlohmann::json make_summary(const RunInfo& info, const std::vector<Fix>& fixes, const std::vector<FrameFacts>& facts,
-                            const std::optional<pipeline::Evaluation>& eval, const std::optional<Visibility>& vis);
+                            const std::optional<pipeline::Evaluation>& eval, const std::optional<Visibility>& vis,
+                            const std::optional<pipeline::TelemetryFloor>& floor = std::nullopt);
 
 /// The readable table printed on stdout.
 std::string summary_table(const nlohmann::json& summary);

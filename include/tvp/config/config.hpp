@@ -68,20 +68,55 @@ struct TelemetryConfig {
   std::string attitude_mode = "interpolate";
 };
 
-/// [height]: barometer or vision (paper §1.2: vision below ~40 m).
+/// [height]: barometer and vision (the target's apparent size).
 struct HeightConfig {
+  /// "fused": a filter over baro and vision at any height, estimating the baro's slow
+  /// bias while the target is seen and keeping it when it is lost. "vision_below": the
+  /// paper's §1.2 rule, vision below vision_below_m, baro above (for comparison).
+  std::string mode = "fused";
+  /// mode vision_below: vision height below this height, m.
   double vision_below_m = 40.0;
-  /// The target must appear at least this large for its size to give the height.
+  /// The target must appear at least this large for its size to give the height, px.
   double vision_min_size_px = 24.0;
-  /// A baro sample older than this at the exposure time is stale.
+  /// A baro sample older than this at the exposure time is stale, ms.
   double baro_stale_ms = 500.0;
+  /// mode fused: correlation time of the baro's slow error (a first-order Gauss–Markov
+  /// bias whose σ is [uncertainty] baro_floor_m + baro_fraction · h), s.
+  double baro_bias_time_s = 30.0;
+  /// The part of that σ that is white noise per sample, fraction.
+  double baro_white_fraction = 0.15;
+  /// mode fused: white noise of the target's apparent size, px (vision height σ =
+  /// h · vision_noise_px / size; mode vision_below uses [uncertainty] size_px).
+  double vision_noise_px = 0.15;
+  /// mode fused: systematic error of the apparent size that filtering cannot average out,
+  /// px: adds h · vision_bias_px / size to the height's σ.
+  double vision_bias_px = 0.1;
 };
 
-/// [smoothing] (§3.4): the output approaches each measurement by at most one step per frame.
+/// [smoothing]: limit how far the output may move per update (paper §3.4) — in mode
+/// "predict" applied to the innovation after a prediction (heading by the FC's yaw
+/// change, position by a constant-velocity Kalman filter), limits in physical rates; in
+/// mode "paper_step" as the paper's plain per-frame step (for comparison).
 struct SmoothingConfig {
+  std::string mode = "predict";
+  /// mode paper_step: largest output step per frame, m, m, deg.
   double step_h_m = 0.4;
   double step_v_m = 0.4;
   double step_yaw_deg = 3.0;
+  /// mode predict: σ of the UAV's velocity change over one second (white-noise
+  /// acceleration), horizontal and vertical, m/s.
+  double velocity_change_h_m_s = 1.0;
+  double velocity_change_v_m_s = 1.0;
+  /// mode predict: the output may move away from its prediction by at most this speed, m/s.
+  double max_correction_h_m_s = 5.0;
+  double max_correction_v_m_s = 3.0;
+  /// mode predict, heading: σ of the change of the FC yaw's error over one second (a
+  /// random walk), deg; relative error of the FC's yaw change (gyro scale factor); white
+  /// noise of the FC's yaw at one instant, deg; largest correction rate, deg/s.
+  double fc_yaw_drift_deg = 0.05;
+  double fc_yaw_scale_error = 0.01;
+  double fc_yaw_noise_deg = 0.02;
+  double max_yaw_correction_deg_s = 10.0;
   /// A target lost longer than this restarts the smoother at the next measurement.
   double reset_after_loss_s = 0.5;
   /// The last output stays valid this long after the target is lost (then invalid).

@@ -47,6 +47,8 @@ struct ErrorSample {
   double vertical_m = 0.0;     ///< |Δ down|
   std::optional<double> heading_deg;  ///< |wrap(yaw_fix − yaw_ref)|
   double sigma_h_m = 0.0;
+  double sigma_v_m = 0.0;
+  double sigma_yaw_deg = 0.0;
 };
 
 struct HeightBand {
@@ -61,6 +63,9 @@ struct Evaluation {
   ErrorStats horizontal_m, vertical_m, heading_deg;
   /// Fraction of matched fixes whose horizontal error is within 3 σ_h·√2 (σ_h is per axis).
   double within_3sigma = 0.0;
+  /// The same for the vertical error (3 σ_v) and, over fixes with a heading, the heading
+  /// error (3 σ_yaw): how honest each σ is.
+  double within_3sigma_v = 0.0, within_3sigma_yaw = 0.0;
   std::vector<HeightBand> bands;
   std::vector<ErrorSample> samples;  ///< one per matched fix, in time order
 };

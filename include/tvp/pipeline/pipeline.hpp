@@ -4,8 +4,12 @@
 // constructor, so process() does not touch the heap in steady state.
 //
 //   telemetry at the exposure time (slerp) → detector → heading from the target's angle
-//   → height (baro above [height] vision_below_m, vision below it or when the baro is
-//   stale) → exact ray/plane locate → uncertainty → smoothing (§3.4) → WGS84.
+//   → height (vision and/or baro) → exact ray/plane locate → uncertainty → consistency
+//   gate → heading filter (FC yaw change + vision heading), height filter (baro + vision,
+//   baro bias) → locate again with the filtered heading and height → position smoothing
+//   (§3.4 on the innovation of a constant-velocity Kalman filter) → WGS84.
+// [smoothing] mode = "paper_step" with [height] mode = "vision_below" is the earlier
+// pipeline exactly (the paper's per-frame step; vision below 40 m, baro above).
 
 #include <cstdint>
 
@@ -17,6 +21,8 @@
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/camera.hpp"
 #include "tvp/geometry/geodesy.hpp"
+#include "tvp/pipeline/heading_filter.hpp"
+#include "tvp/pipeline/height_filter.hpp"
 #include "tvp/pipeline/smoother.hpp"
 #include "tvp/pipeline/telemetry_buffer.hpp"
 
@@ -33,7 +39,9 @@ struct FrameTimings {
   double beyond_detector_ms() const noexcept { return total_ms - detect_ms; }
 };
 
-/// The unsmoothed measurement of one frame (for diagnostics, plots and annotation).
+/// The unsmoothed measurement of one frame (for diagnostics, plots and annotation): the
+/// vision heading in the ray (with yaw_source = vision) and the measured height (vision
+/// when the target gives one — below vision_below_m in that mode — else the baro).
 struct RawMeasurement {
   bool available = false;
   FixStatus status = FixStatus::no_target;  ///< why not, when !available
@@ -44,6 +52,11 @@ struct RawMeasurement {
   HeightSource height_source = HeightSource::none;
   double sigma_h_m = 0.0, sigma_v_m = 0.0;
   double sigma_yaw_rad = 0.0;  ///< of yaw_rad: the target angle's σ and the mount's yaw
+  double sigma_angle_rad = 0.0;  ///< the target angle's σ alone (white: what the heading filter averages)
+  bool vision_height = false;    ///< the target's size gave a height (vision_height_m)
+  double vision_height_m = 0.0;
+  double vision_sigma_m = 0.0;   ///< its white σ ([height] vision_noise_px)
+  double vision_bias_m = 0.0;    ///< its systematic σ ([height] vision_bias_px)
 };
 
 struct FrameResult {
@@ -77,6 +90,14 @@ class Pipeline {
 
  private:
   void measure(const detector::Detection& det, const AttitudeAt& att, const HeightAt& baro);
+  /// Locate and σ for a detection at the given attitude (yaw included) and height:
+  /// false when the geometry fails. white_h_m: the horizontal σ of the pixel noise alone.
+  struct Located {
+    Eigen::Vector3d ned_m = Eigen::Vector3d::Zero();
+    double sigma_h_m = 0.0, sigma_v_m = 0.0, white_h_m = 0.0;
+  };
+  bool locate(const detector::Detection& det, const geometry::Attitude& a, double height_m, double sigma_height_m,
+              double sigma_yaw_rad, bool white_too, Located& out) const;
 
   config::Config cfg_;
   geometry::CameraModel camera_;
@@ -88,6 +109,15 @@ class Pipeline {
   TelemetryBuffer telemetry_;
   detector::Detector detector_;
   Smoother smoother_;
+  bool predict_;       ///< [smoothing] mode = predict
+  bool fused_height_;  ///< [height] mode = fused
+  HeadingFilter heading_;
+  HeightFilter height_;
+  /// The last vision height's systematic σ and when (it stays in the filtered height, via
+  /// the learned baro bias, for about [height] baro_bias_time_s).
+  std::int64_t vision_bias_t_ns_ = 0;
+  double vision_bias_m_ = 0.0;
+  bool have_vision_bias_ = false;
   FrameResult result_;
   /// Last fresh measurement (for the detector's height hint).
   bool have_last_ = false;
@@ -97,8 +127,10 @@ class Pipeline {
   HeightSource last_source_ = HeightSource::none;
 };
 
-/// Smoother and telemetry parameters from the configuration (units converted).
+/// Smoother, filter and telemetry parameters from the configuration (units converted).
 SmootherParams smoother_params(const config::Config& cfg);
+HeadingFilterParams heading_filter_params(const config::Config& cfg);
+HeightFilterParams height_filter_params(const config::Config& cfg);
 TelemetryParams telemetry_params(const config::Config& cfg);
 
 }  // namespace tvp::pipeline

@@ -1,19 +1,54 @@
 #pragma once
-// Output smoothing (paper §3.4): the output approaches each measurement by at most one
-// step per frame (horizontal, vertical, heading separately), restarts at the measurement
-// after a loss, holds the last output for a short time when a frame has no measurement,
-// and rejects jumps faster than the UAV can fly. Pure, allocation-free.
+// Output smoothing of the position (paper §3.4: limit how far the output may move per
+// update, so that one bad measurement cannot throw it), the consistency gate and the hold.
+//
+// mode predict (default): a constant-velocity Kalman filter per axis (north, east, and
+// down unless the height filter already filtered it). Why a Kalman filter and not a
+// constant-velocity model with fixed gains (alpha-beta): the measurement's white noise
+// spans three orders of magnitude over a flight (sub-millimetre at 1 m, decimetres at
+// 320 m) and changes with the target's size, tilt and the big/small switch; the Kalman
+// gain follows each frame's own σ and the time since the last measurement, and its
+// covariance is the prediction error that σ must include. Its process noise is a
+// white-noise acceleration of spectral density velocity_change² (m²/s³), whose discrete
+// form is exact for any Δt, so the behaviour does not change with the frame rate. The
+// paper's step limit is applied to the innovation: the output may move away from its
+// prediction by at most max_correction·Δt (m/s × s), the direction of a horizontal
+// correction kept; what the limit withholds is reported as lag. A model that no longer
+// fits (a manoeuvre beyond velocity_change) inflates the covariance until it does
+// (detail::MismatchMonitor). Only the white part of a measurement's σ (the detector's
+// pixel noise) is averaged; the caller adds the correlated part (attitude bias, mount,
+// height) to the fix's σ.
+//
+// mode paper_step: the paper's plain per-frame step limit (step_h_m, step_v_m,
+// step_yaw_deg), for comparison; identical to the earlier smoother.
+//
+// Both modes: a horizontal jump faster than max_speed_m_s (+ gate_margin_m) from the last
+// accepted measurement is implausible until confirm_frames consecutive measurements agree
+// (a re-acquisition); after a loss longer than reset_after_loss_ns the output restarts at
+// the measurement; a frame without measurement holds (predict: extrapolates) the last
+// output for hold_ns. Pure, allocation-free.
 
 #include <cstdint>
 
 #include <Eigen/Core>
 
+#include "tvp/pipeline/filter_parts.hpp"
+
 namespace tvp::pipeline {
 
+enum class SmoothingMode : std::uint8_t { predict = 0, paper_step = 1 };
+
 struct SmootherParams {
-  double step_h_m = 0.4;  ///< max horizontal output step per frame (length of the N/E step)
-  double step_v_m = 0.4;  ///< max vertical output step per frame
-  double step_yaw_rad = 3.0 * 3.14159265358979323846 / 180.0;  ///< wrap-safe at ±180°
+  SmoothingMode mode = SmoothingMode::predict;
+  double step_h_m = 0.4;  ///< paper_step: max horizontal output step per frame (length of the N/E step)
+  double step_v_m = 0.4;  ///< paper_step: max vertical output step per frame
+  double step_yaw_rad = 3.0 * 3.14159265358979323846 / 180.0;  ///< paper_step; wrap-safe at ±180°
+  /// predict: σ of the velocity change over one second, horizontal (each axis) and vertical, m/s.
+  double velocity_change_h_m_s = 1.0;
+  double velocity_change_v_m_s = 1.0;
+  /// predict: largest rate of a correction away from the prediction, m/s.
+  double max_correction_h_m_s = 5.0;
+  double max_correction_v_m_s = 3.0;
   std::int64_t reset_after_loss_ns = 500'000'000;  ///< loss longer than this: restart at the measurement
   std::int64_t hold_ns = 200'000'000;  ///< keep the last output valid this long without a measurement
   double max_speed_m_s = 20.0;         ///< horizontal gate: jump > max_speed · Δt + margin is implausible
@@ -23,6 +58,8 @@ struct SmootherParams {
   /// consistent measurement: 1 = at once; 2–3 guard against a single false detection at
   /// the cost of as many frames of delay.
   int acquire_frames = 1;
+  /// Throws std::invalid_argument naming the parameter when one is not usable.
+  void validate() const;
 };
 
 struct Measurement {
@@ -30,6 +67,11 @@ struct Measurement {
   Eigen::Vector3d ned_m = Eigen::Vector3d::Zero();
   bool yaw_valid = false;
   double yaw_rad = 0.0;
+  /// predict: white (frame-to-frame independent) 1-σ noise of north/east (each) and down.
+  double white_sigma_h_m = 0.0;
+  double white_sigma_v_m = 0.0;
+  /// predict: down_m is already a filtered estimate (the height filter): passed through.
+  bool down_filtered = false;
 };
 
 struct SmoothedState {
@@ -42,10 +84,16 @@ struct SmoothedState {
   };
   Kind kind = Kind::none;
   Eigen::Vector3d ned_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_ned_m_s = Eigen::Vector3d::Zero();  ///< predict: the filter's velocity
   bool yaw_valid = false;
   double yaw_rad = 0.0;
+  /// fresh: the smoother's own 1 σ per horizontal axis and vertically — predict: the
+  /// filter's error (prediction included) and the withheld correction; paper_step: the
+  /// distance still to go to the measurement (a lag, entering whole); and the heading lag.
+  double sigma_h_m = 0.0, sigma_v_m = 0.0, lag_yaw_rad = 0.0;
   std::int64_t age_ns = 0;  ///< time since the measurement behind this output
   bool reset = false;       ///< the smoother restarted at this measurement
+  bool reacquired = false;  ///< ... because measurements that failed the gate agreed (the old lock was wrong)
   bool valid() const noexcept { return kind == Kind::fresh || kind == Kind::held; }
 };
 
@@ -55,21 +103,41 @@ class Smoother {
 
   /// One call per frame, in time order; m == nullptr when the frame gave no measurement.
   SmoothedState update(std::int64_t t_ns, const Measurement* m) noexcept;
+
+  /// The consistency gate alone, for a caller that must know the verdict before it
+  /// finishes the measurement (the heading and height filters learn only from accepted
+  /// frames): the horizontal position it will pass to update() may then differ from
+  /// raw_ned_m by what those filters change (centimetres against the gate's metres).
+  enum class Verdict : std::uint8_t { accept, restart, reacquire, reject };
+  Verdict check(std::int64_t t_ns, const Eigen::Vector3d& raw_ned_m) noexcept;
+  /// Completes a frame after check(): m is the finished measurement of that frame.
+  SmoothedState update(std::int64_t t_ns, const Measurement& m, Verdict verdict) noexcept;
+
   void reset() noexcept;
   const SmootherParams& params() const noexcept { return p_; }
 
  private:
-  bool consistent(const Measurement& a, const Measurement& b) const noexcept;
+  bool consistent(std::int64_t t0_ns, const Eigen::Vector3d& a, std::int64_t t1_ns,
+                  const Eigen::Vector3d& b) const noexcept;
+  SmoothedState hold(std::int64_t t_ns) const noexcept;
+  void start(const Measurement& m) noexcept;
+  void step_paper(const Measurement& m, SmoothedState& s) noexcept;
+  void step_predict(const Measurement& m, SmoothedState& s) noexcept;
 
   SmootherParams p_;
   bool have_output_ = false;
+  std::int64_t out_t_ns_ = 0;  ///< time of the last update
   Eigen::Vector3d out_ned_m_ = Eigen::Vector3d::Zero();
   bool out_yaw_valid_ = false;
   double out_yaw_rad_ = 0.0;
-  Measurement last_accepted_;
+  detail::CvAxis axis_[3];  ///< predict: north, east, down
+  detail::MismatchMonitor monitor_h_, monitor_v_;
+  std::int64_t last_accepted_t_ns_ = 0;
+  Eigen::Vector3d last_accepted_ned_m_ = Eigen::Vector3d::Zero();  ///< raw, for the gate
   int run_ = 0;         ///< consecutive accepted measurements since the last (re)start
   int candidates_ = 0;  ///< consecutive consistent measurements that failed the gate
-  Measurement last_candidate_;
+  std::int64_t last_candidate_t_ns_ = 0;
+  Eigen::Vector3d last_candidate_ned_m_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace tvp::pipeline
