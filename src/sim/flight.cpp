@@ -132,6 +132,15 @@ double planned_yaw_rad(const ScenarioSpec& spec, const YawSweeps& sweeps, double
   return sweeps.enabled() ? yaw + sweeps.offset_rad(t) : yaw;
 }
 
+// A pose straight above the target at height h with the planned heading, plus the motion
+// every scenario shares.
+Pose vertical_pose(const ScenarioSpec& spec, const YawSweeps& sweeps, const Motion& motion, double h, double t) noexcept {
+  Pose p;
+  p.uav_from_target_ned_m = {0.0, 0.0, -h};
+  p.attitude.yaw_rad = planned_yaw_rad(spec, sweeps, t);
+  return motion.apply(p, h, t);
+}
+
 class HoverTrajectory final : public Trajectory {
  public:
   HoverTrajectory(const ScenarioSpec& spec, Rng& rng, double excursion_m)
@@ -175,13 +184,7 @@ class LandingTrajectory final : public Trajectory {
     return spec_.end_height_m +
            (spec_.start_height_m - spec_.end_height_m) * (std::exp(-k * s) - std::exp(-k)) / (1.0 - std::exp(-k));
   }
-  Pose pose(double t) const override {
-    Pose p;
-    const double h = height(t);
-    p.uav_from_target_ned_m = {0.0, 0.0, -h};
-    p.attitude.yaw_rad = planned_yaw_rad(spec_, sweeps_, t);
-    return motion_.apply(p, h, t);
-  }
+  Pose pose(double t) const override { return vertical_pose(spec_, sweeps_, motion_, height(t), t); }
   double duration_s() const noexcept override { return spec_.duration_s; }
 
  private:
@@ -205,13 +208,7 @@ class ClimbTrajectory final : public Trajectory {
     const double back = move_.at(t - kSecondMove * spec_.duration_s);
     return spec_.start_height_m + sign_ * (out - back);
   }
-  Pose pose(double t) const override {
-    Pose p;
-    const double h = height(t);
-    p.uav_from_target_ned_m = {0.0, 0.0, -h};
-    p.attitude.yaw_rad = planned_yaw_rad(spec_, sweeps_, t);
-    return motion_.apply(p, h, t);
-  }
+  Pose pose(double t) const override { return vertical_pose(spec_, sweeps_, motion_, height(t), t); }
   double duration_s() const noexcept override { return spec_.duration_s; }
 
  private:

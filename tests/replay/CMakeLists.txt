@@ -11,4 +11,15 @@ if(TARGET tvp-sim AND TARGET tvp-replay)
     TVP_REPLAY_EXE="$<TARGET_FILE:tvp-replay>"
     TVP_E2E_DIR="${CMAKE_CURRENT_BINARY_DIR}/flights")
   add_dependencies(test_replay_e2e tvp-sim tvp-replay)
+
+  # Issue 10: smoothing with prediction, heading filter, fused height.
+  tvp_add_test(test_smoothing_e2e
+    SOURCES test_smoothing_e2e.cpp
+    DEPS nlohmann_json::nlohmann_json
+    LABELS e2e)
+  target_compile_definitions(test_smoothing_e2e PRIVATE
+    TVP_SIM_EXE="$<TARGET_FILE:tvp-sim>"
+    TVP_REPLAY_EXE="$<TARGET_FILE:tvp-replay>"
+    TVP_E2E_DIR="${CMAKE_CURRENT_BINARY_DIR}/flights")
+  add_dependencies(test_smoothing_e2e tvp-sim tvp-replay)
 endif()

@@ -6,9 +6,6 @@
 // Flights are short to keep CI fast; where that changes what a bar measures the test says
 // so (e.g. the landing descends far faster than a real one).
 
-#include <sys/stat.h>
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -27,64 +24,13 @@
 #include "tvp/recording/files.hpp"
 #include "tvp/recording/frames.hpp"
 
+#include "e2e_cli.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
+using namespace tvp::e2e;
 
 namespace {
-
-const std::string kSim = TVP_SIM_EXE;
-const std::string kReplay = TVP_REPLAY_EXE;
-const fs::path kDir = TVP_E2E_DIR;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void rewrite(const fs::path& file, const std::string& text) { std::ofstream(file, std::ios::binary) << text; }
-
-/// Runs a shell command, stdout+stderr into log; returns the exit status.
-int run(const std::string& cmd, const fs::path& log) {
-  const int rc = std::system((cmd + " > '" + log.string() + "' 2>&1").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : 128;
-}
-
-/// Renders (or reuses) a flight; args are tvp-sim options besides --out.
-fs::path render(const std::string& name, const std::string& args) {
-  fs::create_directories(kDir);
-  const fs::path dir = kDir / name;
-  struct stat st {};
-  ::stat(kSim.c_str(), &st);
-  const std::string stamp = args + "\n" + std::to_string(st.st_mtime) + "\n";
-  if (fs::exists(dir / ".rendered") && slurp(dir / ".rendered") == stamp) return dir;
-  fs::remove_all(dir);
-  const fs::path log = kDir / (name + ".sim.log");
-  const int rc = run(kSim + " --out '" + dir.string() + "' " + args, log);
-  if (rc != 0) {
-    ADD_FAILURE() << "tvp-sim failed (" << rc << "):\n" << slurp(log);
-    return dir;
-  }
-  std::ofstream(dir / ".rendered") << stamp;
-  return dir;
-}
-
-/// Replays with --reference truth.csv; returns summary.json (empty on failure).
-json replay(const fs::path& rec, const std::string& out_name, const std::string& extra = "") {
-  const fs::path out = kDir / out_name;
-  fs::remove_all(out);
-  const fs::path log = kDir / (out_name + ".replay.log");
-  const int rc = run(kReplay + " '" + rec.string() + "' --reference '" + (rec / "truth.csv").string() + "' --out '" +
-                         out.string() + "' " + extra,
-                     log);
-  if (rc != 0) {
-    ADD_FAILURE() << "tvp-replay failed (" << rc << "):\n" << slurp(log);
-    return json{};
-  }
-  std::cout << slurp(log);  // the table, for the test log
-  return json::parse(slurp(out / "summary.json"));
-}
 
 double hrms(const json& s) { return s.at("reference").at("horizontal_m").at("rms").get<double>(); }
 
@@ -124,12 +70,12 @@ TEST(ReplayE2E, Hover320PaperNoise) {
 }
 
 TEST(ReplayE2E, Landing60To0p3) {
-  // 640×360 and 6 s instead of a minute: the descent reaches ~40 m/s high up, so the
-  // vertical step limit is raised for this flight (2 m per frame); the horizontal and
-  // heading limits stay at their defaults.
+  // 640×360 and 6 s instead of a minute: the descent reaches ~40 m/s high up (the paper's
+  // per-frame step, [smoothing] mode = paper_step, needed step_v_m = 2 m per frame here;
+  // the default smoother predicts it and needs no change).
   const fs::path rec = render("landing", "--scenario landing --start-height-m 60 --end-height-m 0.3 --width 640 "
                                          "--height 360 --duration-s 6 --max-supersample 3 --seed 14");
-  const json s = replay(rec, "landing.out", "--set smoothing.step_v_m=2.0");
+  const json s = replay(rec, "landing.out");
   ASSERT_FALSE(s.is_null());
   EXPECT_GE(s["availability"].get<double>(), 0.99);
   EXPECT_LE(s["reference"]["heading_deg"]["rms"].get<double>(), 0.5);
