@@ -141,14 +141,23 @@ Pose vertical_pose(const ScenarioSpec& spec, const YawSweeps& sweeps, const Moti
   return motion.apply(p, h, t);
 }
 
-class HoverTrajectory final : public Trajectory {
+// What the scenario trajectories share: the spec, the random motion (drawn first from the
+// scenario's generator, so every flight keeps its draws) and the yaw sweeps.
+class ScenarioTrajectory : public Trajectory {
+ public:
+  double duration_s() const noexcept override { return spec_.duration_s; }
+
+ protected:
+  ScenarioTrajectory(const ScenarioSpec& spec, Rng& rng) : spec_(spec), motion_(spec, rng), sweeps_(spec) {}
+  ScenarioSpec spec_;
+  Motion motion_;
+  YawSweeps sweeps_;
+};
+
+class HoverTrajectory final : public ScenarioTrajectory {
  public:
   HoverTrajectory(const ScenarioSpec& spec, Rng& rng, double excursion_m)
-      : spec_(spec),
-        motion_(spec, rng),
-        excursion_m_(excursion_m),
-        dir_(rng.uniform(0.0, 2.0 * M_PI)),
-        sweeps_(spec) {}
+      : ScenarioTrajectory(spec, rng), excursion_m_(excursion_m), dir_(rng.uniform(0.0, 2.0 * M_PI)) {}
   Pose pose(double t) const override {
     Pose p;
     p.uav_from_target_ned_m = {0.0, 0.0, -spec_.height_m};
@@ -164,18 +173,14 @@ class HoverTrajectory final : public Trajectory {
     }
     return motion_.apply(p, spec_.height_m, t);
   }
-  double duration_s() const noexcept override { return spec_.duration_s; }
 
  private:
-  ScenarioSpec spec_;
-  Motion motion_;
   double excursion_m_, dir_;
-  YawSweeps sweeps_;
 };
 
-class LandingTrajectory final : public Trajectory {
+class LandingTrajectory final : public ScenarioTrajectory {
  public:
-  LandingTrajectory(const ScenarioSpec& spec, Rng& rng) : spec_(spec), motion_(spec, rng), sweeps_(spec) {}
+  LandingTrajectory(const ScenarioSpec& spec, Rng& rng) : ScenarioTrajectory(spec, rng) {}
   // Descent rate proportional to height (fast high up, slow near the platform), reaching
   // end_height_m at the end: h = h1 + (h0 − h1)·(e^(−k s) − e^(−k)) / (1 − e^(−k)).
   double height(double t) const noexcept {
@@ -185,22 +190,14 @@ class LandingTrajectory final : public Trajectory {
            (spec_.start_height_m - spec_.end_height_m) * (std::exp(-k * s) - std::exp(-k)) / (1.0 - std::exp(-k));
   }
   Pose pose(double t) const override { return vertical_pose(spec_, sweeps_, motion_, height(t), t); }
-  double duration_s() const noexcept override { return spec_.duration_s; }
-
- private:
-  ScenarioSpec spec_;
-  Motion motion_;
-  YawSweeps sweeps_;
 };
 
 // Climb (or descent) from start_height_m to end_height_m and back, each a trapezoidal move.
-class ClimbTrajectory final : public Trajectory {
+class ClimbTrajectory final : public ScenarioTrajectory {
  public:
   static constexpr double kFirstMove = 0.15, kSecondMove = 0.55, kMoveShare = 0.35;
   ClimbTrajectory(const ScenarioSpec& spec, Rng& rng)
-      : spec_(spec),
-        motion_(spec, rng),
-        sweeps_(spec),
+      : ScenarioTrajectory(spec, rng),
         move_{std::abs(spec.end_height_m - spec.start_height_m), spec.climb_rate_m_s, spec.climb_accel_m_s2},
         sign_(spec.end_height_m >= spec.start_height_m ? 1.0 : -1.0) {}
   double height(double t) const noexcept {
@@ -209,25 +206,19 @@ class ClimbTrajectory final : public Trajectory {
     return spec_.start_height_m + sign_ * (out - back);
   }
   Pose pose(double t) const override { return vertical_pose(spec_, sweeps_, motion_, height(t), t); }
-  double duration_s() const noexcept override { return spec_.duration_s; }
 
  private:
-  ScenarioSpec spec_;
-  Motion motion_;
-  YawSweeps sweeps_;
   TrapezoidMove move_;
   double sign_;
 };
 
 // Border hand-off: out along a straight line until the small target nears the border,
 // hold, back (ScenarioSpec::handoff_*).
-class HandoffTrajectory final : public Trajectory {
+class HandoffTrajectory final : public ScenarioTrajectory {
  public:
   static constexpr double kStart = 0.20;
   HandoffTrajectory(const ScenarioSpec& spec, Rng& rng, const Eigen::Vector2d& excursion_ne_m)
-      : spec_(spec),
-        motion_(spec, rng),
-        sweeps_(spec),
+      : ScenarioTrajectory(spec, rng),
         dir_ne_(excursion_ne_m.normalized()),
         move_{excursion_ne_m.norm(), spec.handoff_speed_m_s, spec.handoff_accel_m_s2} {}
   double back_start_s() const noexcept { return kStart * spec_.duration_s + move_.duration_s() + spec_.handoff_hold_s; }
@@ -239,12 +230,8 @@ class HandoffTrajectory final : public Trajectory {
     p.attitude.yaw_rad = planned_yaw_rad(spec_, sweeps_, t);
     return motion_.apply(p, spec_.height_m, t);
   }
-  double duration_s() const noexcept override { return spec_.duration_s; }
 
  private:
-  ScenarioSpec spec_;
-  Motion motion_;
-  YawSweeps sweeps_;
   Eigen::Vector2d dir_ne_;
   TrapezoidMove move_;
 };

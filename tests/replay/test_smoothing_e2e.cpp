@@ -24,6 +24,19 @@ double stat(const json& s, const char* what, const char* which) {
   return s.at("reference").at(what).at(which).get<double>();
 }
 
+/// Renders the flight and replays it with the defaults (after) and as before issue 10.
+struct Replays {
+  json after, before;
+};
+Replays replay_both(const std::string& name, const std::string& sim_args) {
+  const fs::path rec = render(name, sim_args);
+  Replays r{replay(rec, name + ".out", "--quiet"), replay(rec, name + ".before", "--quiet " + kBefore)};
+  if (!r.after.is_null()) {
+    EXPECT_GE(r.after["availability"].get<double>(), 0.99) << name;
+  }
+  return r;
+}
+
 const json& band(const json& s, double lo_m) {
   for (const json& b : s.at("reference").at("height_bands"))
     if (b.at("lo_m").get<double>() == lo_m) return b;
@@ -33,15 +46,11 @@ const json& band(const json& s, double lo_m) {
 TEST(SmoothingE2E, LandingWithFastYaw) {
   // 40 m → 0.5 m with 124° yaw sweeps at 200°/s (ArduPilot's default pilot yaw rate)
   // through the big/small switch: the heading is predicted by the FC's yaw change.
-  const fs::path rec = render("fast_yaw_landing",
-                              "--scenario landing --start-height-m 40 --end-height-m 0.5 --width 640 --height 360 "
-                              "--duration-s 8 --yaw-sweep-deg 124 --yaw-rate-deg-s 200 --yaw-dwell-s 0.5 "
-                              "--yaw-sweep-start-s 0.5 --max-supersample 3 --seed 21");
-  const json s = replay(rec, "fast_yaw_landing.out", "--quiet");
-  const json before = replay(rec, "fast_yaw_landing.before", "--quiet " + kBefore);
-  ASSERT_FALSE(s.is_null());
-  ASSERT_FALSE(before.is_null());
-  EXPECT_GE(s["availability"].get<double>(), 0.99);
+  const auto [s, before] = replay_both("fast_yaw_landing",
+                                       "--scenario landing --start-height-m 40 --end-height-m 0.5 --width 640 "
+                                       "--height 360 --duration-s 8 --yaw-sweep-deg 124 --yaw-rate-deg-s 200 "
+                                       "--yaw-dwell-s 0.5 --yaw-sweep-start-s 0.5 --max-supersample 3 --seed 21");
+  ASSERT_FALSE(s.is_null() || before.is_null());
   EXPECT_LE(stat(s, "heading_deg", "rms"), 0.5);  // the issue's bar
   EXPECT_LT(stat(s, "heading_deg", "max"), 1.0);  // 200°/s followed with < 1° lag
   EXPECT_GE(s["reference"]["within_3sigma_yaw"].get<double>(), 0.95);
@@ -56,15 +65,11 @@ TEST(SmoothingE2E, LandingWithFastYaw) {
 TEST(SmoothingE2E, ClimbAndDescentAt8MetresPerSecond) {
   // 10 → 30 → 10 m at 8 m/s (4 m/s²), 15 frames/s: the paper's 0.4 m per frame allows
   // only 6 m/s at this frame rate; the prediction follows any rate.
-  const fs::path rec = render("climb_8ms",
-                              "--scenario climb --start-height-m 10 --end-height-m 30 --climb-rate-m-s 8 "
-                              "--climb-accel-m-s2 4 --width 640 --height 360 --duration-s 13 --fps 15 "
-                              "--max-supersample 3 --seed 22");
-  const json s = replay(rec, "climb_8ms.out", "--quiet");
-  const json before = replay(rec, "climb_8ms.before", "--quiet " + kBefore);
-  ASSERT_FALSE(s.is_null());
-  ASSERT_FALSE(before.is_null());
-  EXPECT_GE(s["availability"].get<double>(), 0.99);
+  const auto [s, before] = replay_both("climb_8ms",
+                                       "--scenario climb --start-height-m 10 --end-height-m 30 --climb-rate-m-s 8 "
+                                       "--climb-accel-m-s2 4 --width 640 --height 360 --duration-s 13 --fps 15 "
+                                       "--max-supersample 3 --seed 22");
+  ASSERT_FALSE(s.is_null() || before.is_null());
   EXPECT_LE(stat(s, "vertical_m", "rms"), 0.1);
   EXPECT_LE(stat(s, "vertical_m", "max"), 0.3);
   EXPECT_GE(s["reference"]["within_3sigma_v"].get<double>(), 0.95);
@@ -74,13 +79,10 @@ TEST(SmoothingE2E, ClimbAndDescentAt8MetresPerSecond) {
 
 TEST(SmoothingE2E, HeadingNoiseAt220m) {
   // 1920×1080 at 220 m: a 19-px target whose angle alone is ~0.6° noisy per frame.
-  const fs::path rec = render("hover220_heading", "--scenario hover --height-m 220 --width 1920 --height 1080 "
-                                                  "--duration-s 3 --fps 15 --seed 23");
-  const json s = replay(rec, "hover220_heading.out", "--quiet");
-  const json before = replay(rec, "hover220_heading.before", "--quiet " + kBefore);
-  ASSERT_FALSE(s.is_null());
-  ASSERT_FALSE(before.is_null());
-  EXPECT_GE(s["availability"].get<double>(), 0.99);
+  const auto [s, before] = replay_both("hover220_heading",
+                                       "--scenario hover --height-m 220 --width 1920 --height 1080 --duration-s 3 "
+                                       "--fps 15 --seed 23");
+  ASSERT_FALSE(s.is_null() || before.is_null());
   EXPECT_LE(stat(s, "heading_deg", "rms"), 0.3);  // the issue's bar
   EXPECT_LT(stat(s, "heading_deg", "rms"), 0.6 * stat(before, "heading_deg", "rms"));
   EXPECT_GE(s["reference"]["within_3sigma_yaw"].get<double>(), 0.95);
@@ -92,13 +94,10 @@ TEST(SmoothingE2E, HeadingNoiseAt220m) {
 TEST(SmoothingE2E, HeightAt50mFromBaroAndVision) {
   // 50 m with ±10° rocking; the paper's baro model is ±2.3 m here (this seed: ~1 m RMS),
   // the target (41 px at 960×540) measures the height to ~0.1 %.
-  const fs::path rec = render("hover50_height", "--scenario hover --height-m 50 --width 960 --height 540 "
-                                                "--duration-s 4 --fps 15 --rock-deg 10 --rock-hz 0.25 --seed 30");
-  const json s = replay(rec, "hover50_height.out", "--quiet");
-  const json before = replay(rec, "hover50_height.before", "--quiet " + kBefore);
-  ASSERT_FALSE(s.is_null());
-  ASSERT_FALSE(before.is_null());
-  EXPECT_GE(s["availability"].get<double>(), 0.99);
+  const auto [s, before] = replay_both("hover50_height",
+                                       "--scenario hover --height-m 50 --width 960 --height 540 --duration-s 4 "
+                                       "--fps 15 --rock-deg 10 --rock-hz 0.25 --seed 30");
+  ASSERT_FALSE(s.is_null() || before.is_null());
   EXPECT_LE(stat(s, "vertical_m", "rms"), 0.2);  // the issue's bar
   EXPECT_GT(stat(before, "vertical_m", "rms"), 0.5);  // the baro alone
   EXPECT_GE(s["reference"]["within_3sigma_v"].get<double>(), 0.95);
