@@ -69,7 +69,7 @@ flights=(
   "hover320_15fps|--scenario hover --height-m 320 --width 1920 --height 1080 --duration-s 10 --fps 15 --rock-deg 2 --rock-hz 0.3 --seed 515"
   "handoff_h10_up_2ms_30fps|--scenario handoff --height-m 10 --width 1920 --height 1080 --duration-s 10 --handoff-dir-deg 0 --handoff-speed-m-s 2 --handoff-accel-m-s2 2 --seed 516"
   "handoff_h10_diag_1ms_15fps|--scenario handoff --height-m 10 --width 1920 --height 1080 --duration-s 18 --fps 15 --yaw-deg 200 --handoff-dir-deg 135 --handoff-speed-m-s 1 --seed 517"
-  "handoff_h14_left_3ms_30fps|--scenario handoff --height-m 14 --width 1920 --height 1080 --duration-s 12 --yaw-deg 75 --handoff-dir-deg 250 --handoff-speed-m-s 3 --handoff-accel-m-s2 2 --seed 518"
+  "handoff_h14_left_3ms_30fps|--scenario handoff --height-m 14 --width 1920 --height 1080 --duration-s 15 --yaw-deg 75 --handoff-dir-deg 250 --handoff-speed-m-s 3 --handoff-accel-m-s2 2 --seed 518"
 )
 
 mkdir -p "$out/flights" "$out/runs"

@@ -4,7 +4,7 @@
 # target switch, 1280x720) unless it is already there, replay it with tvp-replay against
 # the renderer's exact truth, and print the accuracy summary and where the plots are.
 #
-# Usage: tools/run-demo.sh [extra tvp-replay options, e.g. --set smoothing.step_h_m=0.2]
+# Usage: tools/run-demo.sh [extra tvp-replay options, e.g. --set smoothing.mode=paper_step]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,11 +30,11 @@ if [ ! -f "$rec/.rendered" ]; then
   touch "$rec/.rendered"
 fi
 
-# The compressed landing descends at up to ~50 m/s high up; the vertical step limit of
-# the smoother (default 0.4 m per frame, fine for a real descent) is raised so that the
-# output can follow it. Horizontal and heading limits keep their defaults.
+# The compressed landing descends at up to ~50 m/s high up; the smoother predicts the
+# motion (constant-velocity Kalman filter, heading by the FC's yaw change), so the
+# defaults follow it.
 "$bin/tvp-replay/tvp-replay" "$rec" --reference "$rec/truth.csv" --out "$out" \
-  --set smoothing.step_v_m=2.0 --video-out "$out/annotated.avi" "$@"
+  --video-out "$out/annotated.avi" "$@"
 
 echo
 echo "plots:    $out/north_east.png $out/error_histogram.png $out/error_vs_height.png"

@@ -246,7 +246,9 @@ TEST(SmootherPredict, NoiseIsAveragedAndTheSigmaIsHonestAtAnyFrameRate) {
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 0.2);
   for (double fps : {15.0, 30.0}) {
-    Smoother s(SmootherParams{});
+    SmootherParams p;
+    p.velocity_change_h_m_s = 1.0;  // a calm hover
+    Smoother s(p);
     const auto dt_ns = static_cast<std::int64_t>(1e9 / fps);
     double sum2 = 0.0, sum_sigma2 = 0.0;
     int n = 0, within = 0;

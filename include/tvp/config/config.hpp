@@ -105,7 +105,7 @@ struct SmoothingConfig {
   double step_yaw_deg = 3.0;
   /// mode predict: σ of the UAV's velocity change over one second (white-noise
   /// acceleration), horizontal and vertical, m/s.
-  double velocity_change_h_m_s = 1.0;
+  double velocity_change_h_m_s = 2.0;
   double velocity_change_v_m_s = 1.0;
   /// mode predict: the output may move away from its prediction by at most this speed, m/s.
   double max_correction_h_m_s = 5.0;

@@ -44,7 +44,7 @@ struct SmootherParams {
   double step_v_m = 0.4;  ///< paper_step: max vertical output step per frame
   double step_yaw_rad = 3.0 * 3.14159265358979323846 / 180.0;  ///< paper_step; wrap-safe at ±180°
   /// predict: σ of the velocity change over one second, horizontal (each axis) and vertical, m/s.
-  double velocity_change_h_m_s = 1.0;
+  double velocity_change_h_m_s = 2.0;
   double velocity_change_v_m_s = 1.0;
   /// predict: largest rate of a correction away from the prediction, m/s.
   double max_correction_h_m_s = 5.0;
