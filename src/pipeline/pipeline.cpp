@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "tvp/geometry/locate.hpp"
@@ -109,20 +110,21 @@ void Pipeline::reset() {
 }
 
 bool Pipeline::locate(const detector::Detection& det, const geometry::Attitude& a, double height_m,
-                      double sigma_height_m, double sigma_yaw_rad, bool white_too, Located& out) const {
+                      double sigma_height_m, double sigma_yaw_rad, Sigmas sigmas, Located& out) const {
   const geometry::LocateInput in{det.center_px, a, height_m};
   const auto loc = geometry::locate(camera_, mount_, in);
   if (!loc || !loc->uav_from_target_ned_m.allFinite()) return false;
+  out.ned_m = loc->uav_from_target_ned_m;
+  if (sigmas == Sigmas::none) return true;
   geometry::ErrorSources src = sources_;
   src.height_m = sigma_height_m;
   src.yaw_rad = sigma_yaw_rad;
   const auto sigma = geometry::propagate(camera_, mount_, in, src);
   if (!sigma) return false;
-  out.ned_m = loc->uav_from_target_ned_m;
   out.sigma_h_m = sigma->horizontal_m;
   out.sigma_v_m = sigma->vertical_m;
   out.white_h_m = 0.0;
-  if (white_too) {
+  if (sigmas == Sigmas::total_and_white) {
     // The detector's pixel noise is the part of σ that changes from frame to frame and
     // averages out; the rest (attitude bias, mount, the filtered height and heading) does not.
     geometry::ErrorSources white;
@@ -188,17 +190,38 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
     return;
   }
 
+  // With a filter the raw position only feeds the gate: its σ is needed only if the frame
+  // is not finished with the filtered values (rejected, still acquiring), so it waits.
+  raw_att_ = a;
+  raw_sigma_height_m_ = sigma_height_m;
+  raw_sigma_yaw_src_ = (vision_yaw_ && raw.yaw_valid) ? raw.sigma_yaw_rad : sources_.yaw_rad;
+  raw_sigma_done_ = !(predict_ || fused_height_);
   Located loc;
-  const double sigma_yaw_src = (vision_yaw_ && raw.yaw_valid) ? raw.sigma_yaw_rad : sources_.yaw_rad;
-  if (!locate(det, a, raw.height_m, sigma_height_m, sigma_yaw_src, false, loc)) {
+  if (!locate(det, a, raw.height_m, sigma_height_m, raw_sigma_yaw_src_, raw_sigma_done_ ? Sigmas::total : Sigmas::none,
+              loc)) {
     raw.status = FixStatus::geometry;
     return;
   }
   raw.uav_ned_m = loc.ned_m;
-  raw.sigma_h_m = loc.sigma_h_m;
-  raw.sigma_v_m = loc.sigma_v_m;
+  // Not computed yet reads as NaN, never as a confident 0 (finish_raw_sigma() fills it in).
+  raw.sigma_h_m = raw_sigma_done_ ? loc.sigma_h_m : std::numeric_limits<double>::quiet_NaN();
+  raw.sigma_v_m = raw_sigma_done_ ? loc.sigma_v_m : std::numeric_limits<double>::quiet_NaN();
   raw.available = true;
   raw.status = FixStatus::ok;
+}
+
+void Pipeline::finish_raw_sigma(const detector::Detection& det) {
+  if (raw_sigma_done_ || !result_.raw.available) return;
+  raw_sigma_done_ = true;
+  Located loc;
+  if (locate(det, raw_att_, result_.raw.height_m, raw_sigma_height_m_, raw_sigma_yaw_src_, Sigmas::total, loc)) {
+    result_.raw.sigma_h_m = loc.sigma_h_m;
+    result_.raw.sigma_v_m = loc.sigma_v_m;
+  } else {
+    // The propagation failed where the position did not: the σ is unknown, so unbounded.
+    result_.raw.sigma_h_m = std::numeric_limits<double>::infinity();
+    result_.raw.sigma_v_m = std::numeric_limits<double>::infinity();
+  }
 }
 
 const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
@@ -298,7 +321,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
         sigma_height_m = cfg_.uncertainty.baro_floor_m + cfg_.uncertainty.baro_fraction * raw.height_m;
       }
       Located loc;
-      if (locate(det, a, h, sigma_height_m, sigma_yaw_src, predict_, loc)) {
+      if (locate(det, a, h, sigma_height_m, sigma_yaw_src, predict_ ? Sigmas::total_and_white : Sigmas::total, loc)) {
         m.ned_m = loc.ned_m;
         sigma_h_total_m = loc.sigma_h_m;
         sigma_v_total_m = loc.sigma_v_m;
@@ -313,8 +336,17 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
       } else {
         measured = false;  // the filtered values put the ray off the plane: no measurement
       }
+    } else {
+      // Nothing filtered this frame (paper_step with the height filter not started yet):
+      // the raw measurement is the measurement, with its σ.
+      finish_raw_sigma(det);
+      sigma_h_total_m = raw.sigma_h_m;
+      sigma_v_total_m = raw.sigma_v_m;
+      if (!std::isfinite(sigma_h_total_m) || !std::isfinite(sigma_v_total_m)) measured = false;
     }
   }
+  // Frames that are not finished with the filtered values report the raw σ.
+  if (!measured) finish_raw_sigma(det);
   const auto t3 = clock::now();
 
   SmoothedState s;
@@ -395,6 +427,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
     }
     case SmoothedState::Kind::implausible:
     case SmoothedState::Kind::acquiring:  // not yet confirmed: a consistency gate too
+      finish_raw_sigma(det);
       f.valid = false;
       f.status = FixStatus::implausible;
       f.uav_ned_m = raw.uav_ned_m;

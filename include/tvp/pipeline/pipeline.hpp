@@ -50,6 +50,9 @@ struct RawMeasurement {
   double yaw_rad = 0.0;
   double height_m = 0.0;
   HeightSource height_source = HeightSource::none;
+  /// 1 σ of uav_ned_m. With a filter ([smoothing] mode = predict or [height] mode = fused)
+  /// computed only for frames whose fix uses it (rejected, acquiring, nothing filtered);
+  /// NaN otherwise (the fix's σ is the filtered one).
   double sigma_h_m = 0.0, sigma_v_m = 0.0;
   double sigma_yaw_rad = 0.0;  ///< of yaw_rad: the target angle's σ and the mount's yaw
   double sigma_angle_rad = 0.0;  ///< the target angle's σ alone (white: what the heading filter averages)
@@ -90,14 +93,17 @@ class Pipeline {
 
  private:
   void measure(const detector::Detection& det, const AttitudeAt& att, const HeightAt& baro);
-  /// Locate and σ for a detection at the given attitude (yaw included) and height:
+  /// Locate (and σ) for a detection at the given attitude (yaw included) and height:
   /// false when the geometry fails. white_h_m: the horizontal σ of the pixel noise alone.
   struct Located {
     Eigen::Vector3d ned_m = Eigen::Vector3d::Zero();
     double sigma_h_m = 0.0, sigma_v_m = 0.0, white_h_m = 0.0;
   };
+  enum class Sigmas : std::uint8_t { none, total, total_and_white };
   bool locate(const detector::Detection& det, const geometry::Attitude& a, double height_m, double sigma_height_m,
-              double sigma_yaw_rad, bool white_too, Located& out) const;
+              double sigma_yaw_rad, Sigmas sigmas, Located& out) const;
+  /// The raw measurement's σ, when a frame needs it after all (see measure()).
+  void finish_raw_sigma(const detector::Detection& det);
 
   config::Config cfg_;
   geometry::CameraModel camera_;
@@ -113,6 +119,10 @@ class Pipeline {
   bool fused_height_;  ///< [height] mode = fused
   HeadingFilter heading_;
   HeightFilter height_;
+  /// The raw measurement's inputs for finish_raw_sigma().
+  geometry::Attitude raw_att_;
+  double raw_sigma_height_m_ = 0.0, raw_sigma_yaw_src_ = 0.0;
+  bool raw_sigma_done_ = true;
   /// The last vision height's systematic σ and when (it stays in the filtered height, via
   /// the learned baro bias, for about [height] baro_bias_time_s).
   std::int64_t vision_bias_t_ns_ = 0;
