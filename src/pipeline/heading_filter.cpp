@@ -34,7 +34,9 @@ HeadingEstimate HeadingFilter::predict(std::int64_t t_ns, double fc_yaw_rad) con
   if (!have_) return e;
   e.valid = true;
   e.yaw_rad = geometry::wrap_pi(fc_yaw_rad + offset_rad_);
-  e.sigma_rad = std::sqrt(predicted_variance(t_ns, fc_yaw_rad) + p_.fc_noise_rad * p_.fc_noise_rad);
+  const double unconfirmed = refit_.unconfirmed(t_ns);
+  e.sigma_rad = std::sqrt(predicted_variance(t_ns, fc_yaw_rad) + p_.fc_noise_rad * p_.fc_noise_rad +
+                          unconfirmed * unconfirmed);
   return e;
 }
 
@@ -53,6 +55,7 @@ HeadingEstimate HeadingFilter::update(std::int64_t t_ns, double fc_yaw_rad, doub
     offset_rad_ = z;
     var_rad2_ = r;
     monitor_.reset();
+    refit_.reset();
   } else {
     const double dt_s = detail::seconds_between(t_ns_, t_ns);
     double var = predicted_variance(t_ns, fc_yaw_rad);
@@ -75,6 +78,8 @@ HeadingEstimate HeadingFilter::update(std::int64_t t_ns, double fc_yaw_rad, doub
     // An innovation beyond 3 σ: the vision angle or the prediction is wrong, and this
     // frame cannot tell which; σ covers the distance to the vision heading.
     resid = nis > detail::MismatchMonitor::kLargeNis ? std::abs(geometry::wrap_pi(z - offset_rad_)) : e.lag_rad;
+    if (mismatch) refit_.refitted(t_ns, std::abs(k_used * nu));
+    resid = std::max(resid, refit_.unconfirmed(t_ns));
   }
   t_ns_ = t_ns;
   fc_yaw_rad_ = fc_yaw_rad;
@@ -87,6 +92,7 @@ void HeadingFilter::reset() noexcept {
   have_ = false;
   var_rad2_ = 0.0;
   monitor_.reset();
+  refit_.reset();
 }
 
 }  // namespace tvp::pipeline

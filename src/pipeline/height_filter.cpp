@@ -81,7 +81,7 @@ HeightEstimate HeightFilter::predict(std::int64_t t_ns) const noexcept {
   Vec3 x = x_;
   Mat3 P = P_;
   if (have_) propagate(detail::seconds_between(t_ns_, t_ns), x, P);
-  return estimate(x, P, 0.0);
+  return estimate(x, P, refit_.unconfirmed(t_ns));
 }
 
 HeightEstimate HeightFilter::update(std::int64_t t_ns, const double* baro_m, const double* vision_m,
@@ -114,6 +114,7 @@ HeightEstimate HeightFilter::update(std::int64_t t_ns, const double* baro_m, con
     t_ns_ = t_ns;
     vision_monitor_.reset();
     baro_monitor_.reset();
+    refit_.reset();
     return estimate(x_, P_, 0.0);
   }
 
@@ -175,6 +176,9 @@ HeightEstimate HeightFilter::update(std::int64_t t_ns, const double* baro_m, con
   // A vision height beyond 3 σ: it or the filter is wrong, and this frame cannot tell
   // which; σ covers the distance to it.
   if (nis_vision > detail::MismatchMonitor::kLargeNis) lag_m = std::max(lag_m, std::abs(*vision_m - x_(0)));
+  // A refit follows what the model did not predict; until it is confirmed, σ covers the jump.
+  if (mismatch) refit_.refitted(t_ns, std::abs(x_(0) - x_pred(0)));
+  lag_m = std::max(lag_m, refit_.unconfirmed(t_ns));
   return estimate(x_, P_, lag_m);
 }
 
@@ -184,6 +188,7 @@ void HeightFilter::reset() noexcept {
   P_.setZero();
   vision_monitor_.reset();
   baro_monitor_.reset();
+  refit_.reset();
 }
 
 }  // namespace tvp::pipeline

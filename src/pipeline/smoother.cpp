@@ -95,6 +95,8 @@ void Smoother::start(const Measurement& m) noexcept {
   axis_[2].start(m.ned_m.z(), white_variance(m.white_sigma_v_m), v_var);
   monitor_h_.reset();
   monitor_v_.reset();
+  refit_h_.reset();
+  refit_v_.reset();
   have_output_ = true;
   run_ = 1;
 }
@@ -147,8 +149,11 @@ void Smoother::step_predict(const Measurement& m, SmoothedState& s) noexcept {
   e.correct(nu.y(), r_h, scale_h);
   // An innovation beyond 3 σ: either the measurement or the filter is wrong, and this
   // frame cannot tell which; σ covers the distance to the measurement.
-  const double resid_h =
+  double resid_h =
       nis_h > MismatchMonitor::kLargeNis ? (m.ned_m.head<2>() - Eigen::Vector2d(n.p, e.p)).norm() : lag_h;
+  // A refit follows what the model did not predict; until it is confirmed, σ covers the jump.
+  if (mismatch_h) refit_h_.refitted(m.t_ns, corr.norm());
+  resid_h = std::max(resid_h, refit_h_.unconfirmed(m.t_ns));
 
   double z = m.ned_m.z(), pp_v = 0.0, resid_v = 0.0, v_d = 0.0;
   if (!m.down_filtered) {
@@ -168,6 +173,8 @@ void Smoother::step_predict(const Measurement& m, SmoothedState& s) noexcept {
     }
     d.correct(nu_v, r_v, scale_v);
     if (nis_v > MismatchMonitor::kLargeNis) resid_v = std::abs(m.ned_m.z() - d.p);
+    if (mismatch_v) refit_v_.refitted(m.t_ns, std::abs(corr_v));
+    resid_v = std::max(resid_v, refit_v_.unconfirmed(m.t_ns));
     z = d.p;
     pp_v = d.pp;
     v_d = d.v;

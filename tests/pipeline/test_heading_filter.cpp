@@ -58,7 +58,8 @@ Flown fly(double fps, double rate_deg_s, double vision_sigma_deg, double seconds
 
 TEST(HeadingFilter, FollowsA200DegPerSecondYawWithoutLagAtAnyFrameRate) {
   for (double fps : {15.0, 30.0}) {
-    for (double rate : {30.0, 90.0, 200.0}) {
+    // 150°/s: the landing (124° in 1.4 s), where the paper's 3° per frame lagged by 38°.
+    for (double rate : {30.0, 90.0, 150.0, 200.0}) {
       const Flown r = fly(fps, rate, 0.2);
       EXPECT_LT(r.max_deg, 1.0) << fps << " fps, " << rate << " deg/s";
       // Half the vision noise or better; at 200°/s and 15 fps (13° per frame) the gyro-scale
@@ -93,19 +94,60 @@ TEST(HeadingFilter, WrapsAt180) {
   }
 }
 
-TEST(HeadingFilter, OneFalseAngleMovesTheOutputByAtMostTheCorrectionRate) {
+TEST(HeadingFilter, OneFalseAngleMovesTheOutputByAtMostTheCorrectionRatePerSecondAtAnyFrameRate) {
   HeadingFilterParams p;
-  HeadingFilter f(p);
-  const std::int64_t dt_ns = 33'333'333;
-  HeadingEstimate before;
-  for (int k = 0; k < 90; ++k) before = f.update(k * dt_ns, 0.3, 0.3 + 0.1 * kDeg, 0.1 * kDeg);
-  const HeadingEstimate bad = f.update(90 * dt_ns, 0.3, 0.3 + 30.0 * kDeg, 0.1 * kDeg);
-  EXPECT_LE(std::abs(bad.yaw_rad - before.yaw_rad), p.max_correction_rad_s * dt_ns * 1e-9 + 1e-12);
-  // The frame cannot tell which is wrong: σ says so.
-  EXPECT_GT(bad.sigma_rad, 20.0 * kDeg);
-  const HeadingEstimate next = f.update(91 * dt_ns, 0.3, 0.3 + 0.1 * kDeg, 0.1 * kDeg);
-  EXPECT_LT(std::abs(next.yaw_rad - (0.3 + 0.1 * kDeg)), 0.5 * kDeg);
-  EXPECT_LT(next.sigma_rad, 1.0 * kDeg);
+  double rate_at_fps[2] = {0.0, 0.0};
+  int i = 0;
+  for (double fps : {15.0, 30.0}) {
+    HeadingFilter f(p);
+    const auto dt_ns = static_cast<std::int64_t>(std::llround(1e9 / fps));
+    const int n = static_cast<int>(3 * fps);
+    HeadingEstimate before;
+    for (int k = 0; k < n; ++k) before = f.update(k * dt_ns, 0.3, 0.3 + 0.1 * kDeg, 0.1 * kDeg);
+    const HeadingEstimate bad = f.update(n * dt_ns, 0.3, 0.3 + 30.0 * kDeg, 0.1 * kDeg);
+    const double moved = std::abs(bad.yaw_rad - before.yaw_rad);
+    const double dt_s = static_cast<double>(dt_ns) * 1e-9;
+    EXPECT_LE(moved, p.max_correction_rad_s * dt_s + 1e-12) << fps;
+    EXPECT_GT(moved, 0.99 * p.max_correction_rad_s * dt_s) << fps;  // the limit bound, not the gain
+    rate_at_fps[i++] = moved / dt_s;
+    // The frame cannot tell which is wrong: σ says so.
+    EXPECT_GT(bad.sigma_rad, 20.0 * kDeg) << fps;
+    const HeadingEstimate next = f.update((n + 1) * dt_ns, 0.3, 0.3 + 0.1 * kDeg, 0.1 * kDeg);
+    EXPECT_LT(std::abs(next.yaw_rad - (0.3 + 0.1 * kDeg)), 0.5 * kDeg) << fps;
+    EXPECT_LT(next.sigma_rad, 1.0 * kDeg) << fps;
+  }
+  // The limit is a rate: the same degrees per second at 15 and at 30 fps (half the step per
+  // frame at twice the frame rate), not the same step per frame as the paper's.
+  EXPECT_NEAR(rate_at_fps[0], rate_at_fps[1], 1e-3 * rate_at_fps[1]);
+}
+
+TEST(HeadingFilter, AFalseAngleLastingSeveralFramesNeverShowsAsAConfidentHeading) {
+  // A detector that reports an angle 30° off for 1–4 frames in a row: the filter follows
+  // two frames that agree with each other (an FC yaw reset looks the same), but at every
+  // frame the true heading stays within 3 σ of the output, and once the false angles stop
+  // the output comes back and, half a second later, is confident again.
+  for (double fps : {15.0, 30.0}) {
+    for (int burst = 1; burst <= 4; ++burst) {
+      HeadingFilter f(HeadingFilterParams{});
+      const auto dt_ns = static_cast<std::int64_t>(std::llround(1e9 / fps));
+      const double yaw = 0.3;
+      int k = 0;
+      for (; k < static_cast<int>(3 * fps); ++k) f.update(k * dt_ns, yaw, yaw, 0.1 * kDeg);
+      double worst_ratio = 0.0;
+      for (int j = 0; j < burst; ++j, ++k) {
+        const HeadingEstimate e = f.update(k * dt_ns, yaw, yaw + 30.0 * kDeg, 0.1 * kDeg);
+        worst_ratio = std::max(worst_ratio, std::abs(geometry::wrap_pi(e.yaw_rad - yaw)) / e.sigma_rad);
+      }
+      HeadingEstimate e;
+      for (int j = 0; j < static_cast<int>(fps); ++j, ++k) {
+        e = f.update(k * dt_ns, yaw, yaw, 0.1 * kDeg);
+        worst_ratio = std::max(worst_ratio, std::abs(geometry::wrap_pi(e.yaw_rad - yaw)) / e.sigma_rad);
+      }
+      EXPECT_LT(worst_ratio, 3.0) << fps << " fps, " << burst << " false frames";
+      EXPECT_LT(std::abs(geometry::wrap_pi(e.yaw_rad - yaw)), 0.05 * kDeg) << fps << " fps, " << burst;
+      EXPECT_LT(e.sigma_rad, 0.5 * kDeg) << fps << " fps, " << burst;
+    }
+  }
 }
 
 TEST(HeadingFilter, AnFcYawResetIsFollowedWithinAFewFramesAndSigmaCoversIt) {

@@ -97,21 +97,57 @@ TEST(HeightFilter, BaroOnlyFollowsTheBaroWithItsSigma) {
   EXPECT_NEAR(e.sigma_m, p.baro_sigma_m(220.0), 0.1 * p.baro_sigma_m(220.0));
 }
 
-TEST(HeightFilter, OneBadVisionHeightMovesItByAtMostTheCorrectionRate) {
+TEST(HeightFilter, OneBadVisionHeightMovesItByAtMostTheCorrectionRatePerSecondAtAnyFrameRate) {
   HeightFilterParams p;
-  HeightFilter f(p);
-  const double baro = 30.2;
-  HeightEstimate before;
-  int k = 0;
-  // Precise vision (1 cm): the physical rate is the limit (max(rate · Δt, 3 σ_prediction)).
-  for (; k < 90; ++k) {
-    const double vision = 30.0;
-    before = f.update(k * 33'333'333LL, &baro, &vision, 0.01);
+  for (double fps : {15.0, 30.0}) {
+    HeightFilter f(p);
+    const auto dt_ns = static_cast<std::int64_t>(std::llround(1e9 / fps));
+    const double baro = 30.2;
+    HeightEstimate before;
+    int k = 0;
+    // Precise vision (1 cm): the physical rate is the limit (max(rate · Δt, 3 σ_prediction)).
+    for (; k < static_cast<int>(3 * fps); ++k) {
+      const double vision = 30.0;
+      before = f.update(k * dt_ns, &baro, &vision, 0.01);
+    }
+    const double bad = 34.0;
+    const HeightEstimate e = f.update(k * dt_ns, &baro, &bad, 0.01);
+    const double moved = std::abs(e.height_m - before.height_m);
+    // m/s, not m per frame: half the step at twice the frame rate.
+    const double dt_s = static_cast<double>(dt_ns) * 1e-9;
+    EXPECT_LE(moved, p.max_correction_m_s * dt_s + 1e-6) << fps;
+    EXPECT_GT(moved, 0.99 * p.max_correction_m_s * dt_s) << fps;
+    EXPECT_GT(e.sigma_m, 3.0) << fps;  // this frame cannot tell which is wrong
   }
-  const double bad = 34.0;
-  const HeightEstimate e = f.update(k * 33'333'333LL, &baro, &bad, 0.01);
-  EXPECT_LE(std::abs(e.height_m - before.height_m), p.max_correction_m_s / 30.0 + 1e-6);
-  EXPECT_GT(e.sigma_m, 3.0);  // this frame cannot tell which is wrong
+}
+
+TEST(HeightFilter, AWrongVisionHeightLastingSeveralFramesNeverShowsAsAConfidentHeight) {
+  // The detector's size says 4 m higher for 1–4 frames (a wrong target size, a partial
+  // target): followed after two agreeing frames, but the true height stays within 3 σ at
+  // every frame, and half a second after the wrong heights stop σ is small again.
+  for (double fps : {15.0, 30.0}) {
+    for (int burst = 1; burst <= 4; ++burst) {
+      HeightFilter f(HeightFilterParams{});
+      const auto dt_ns = static_cast<std::int64_t>(std::llround(1e9 / fps));
+      const double h = 30.0, baro = 30.5;
+      int k = 0;
+      for (; k < static_cast<int>(3 * fps); ++k) f.update(k * dt_ns, &baro, &h, 0.02);
+      double worst_ratio = 0.0;
+      const double wrong = h + 4.0;
+      for (int j = 0; j < burst; ++j, ++k) {
+        const HeightEstimate e = f.update(k * dt_ns, &baro, &wrong, 0.02);
+        worst_ratio = std::max(worst_ratio, std::abs(e.height_m - h) / e.sigma_m);
+      }
+      HeightEstimate e;
+      for (int j = 0; j < static_cast<int>(fps); ++j, ++k) {
+        e = f.update(k * dt_ns, &baro, &h, 0.02);
+        worst_ratio = std::max(worst_ratio, std::abs(e.height_m - h) / e.sigma_m);
+      }
+      EXPECT_LT(worst_ratio, 3.0) << fps << " fps, " << burst << " wrong frames";
+      EXPECT_LT(std::abs(e.height_m - h), 0.05) << fps << " fps, " << burst;
+      EXPECT_LT(e.sigma_m, 0.2) << fps << " fps, " << burst;
+    }
+  }
 }
 
 TEST(HeightFilter, PredictDoesNotChangeTheState) {

@@ -242,6 +242,34 @@ TEST(SmootherPredict, OneBadMeasurementMovesTheOutputByAtMostTheCorrectionRate) 
   }
 }
 
+TEST(SmootherPredict, AJumpLastingSeveralFramesInsideTheGateNeverShowsAsAConfidentPosition) {
+  // 1.8 m off (inside the gate) for 1–4 frames: followed after two agreeing frames, but the
+  // true position stays within 3 σ at every frame; half a second later σ is small again.
+  for (double fps : {15.0, 30.0}) {
+    for (int burst = 1; burst <= 4; ++burst) {
+      Smoother s(SmootherParams{});
+      const auto dt_ns = static_cast<std::int64_t>(1e9 / fps);
+      const Eigen::Vector3d truth(1.0, 2.0, -50.0);
+      int k = 0;
+      for (; k < static_cast<int>(3 * fps); ++k) {
+        const Measurement m = meas_at(k * dt_ns, truth, 0.02);
+        s.update(m.t_ns, &m);
+      }
+      double worst_ratio = 0.0;
+      SmoothedState o;
+      for (int j = 0; j < burst + static_cast<int>(fps); ++j, ++k) {
+        const Measurement m = meas_at(k * dt_ns, j < burst ? Eigen::Vector3d(2.8, 2.0, -50.0) : truth, 0.02);
+        o = s.update(m.t_ns, &m);
+        ASSERT_EQ(o.kind, SmoothedState::Kind::fresh) << fps << " fps, frame " << j;
+        worst_ratio = std::max(worst_ratio, (o.ned_m.head<2>() - truth.head<2>()).norm() / o.sigma_h_m);
+      }
+      EXPECT_LT(worst_ratio, 3.0) << fps << " fps, " << burst << " wrong frames";
+      EXPECT_LT((o.ned_m - truth).norm(), 0.05) << fps << " fps, " << burst;
+      EXPECT_LT(o.sigma_h_m, 0.1) << fps << " fps, " << burst;
+    }
+  }
+}
+
 TEST(SmootherPredict, NoiseIsAveragedAndTheSigmaIsHonestAtAnyFrameRate) {
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 0.2);

@@ -38,6 +38,37 @@ class MismatchMonitor {
   int run_ = 0;
 };
 
+/// What a refit (MismatchMonitor) moved the output by, kept in σ while it is unconfirmed.
+/// Two frames that agree with each other but not with the model may be a real change the
+/// model did not predict (an FC yaw reset, a manoeuvre) or a detector error that lasted
+/// two frames (a false angle, a wrong size): the filter follows them, since it cannot tell,
+/// but says so — for kHold_s after the last refit its σ covers the jump, so that a jump
+/// never shows as a confident fix straight away.
+class RefitMemory {
+ public:
+  /// Seconds of measurements that must follow a refit before its jump leaves σ: longer
+  /// than any detector glitch seen in the replays (one to three frames) at 15–30 fps, and
+  /// short against the FC's need for a settled heading after a yaw reset.
+  static constexpr double kHold_s = 0.5;
+
+  void refitted(std::int64_t t_ns, double jump) noexcept {
+    jump_ = std::max(jump, unconfirmed(t_ns));
+    t_ns_ = t_ns;
+    have_ = true;
+  }
+  /// The jump still unconfirmed at t (0 once kHold_s has passed).
+  double unconfirmed(std::int64_t t_ns) const noexcept {
+    if (!have_ || t_ns < t_ns_ || seconds_between(t_ns_, t_ns) > kHold_s) return 0.0;
+    return jump_;
+  }
+  void reset() noexcept { have_ = false; }
+
+ private:
+  bool have_ = false;
+  std::int64_t t_ns_ = 0;
+  double jump_ = 0.0;
+};
+
 /// The correction limit (paper §3.4 on the innovation): the output may move away from
 /// its prediction by at most the larger of rate·Δt (a physical rate: the UAV cannot do
 /// more than the model predicts by that much) and kLimitSigma times the prediction's own

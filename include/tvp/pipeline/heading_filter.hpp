@@ -15,7 +15,8 @@
 // from the FC-predicted heading by at most max_correction_rad_s·Δt per update, so one
 // false angle cannot throw it; what the limit withholds is reported as lag in σ. A model
 // that no longer fits (an FC yaw reset, a miscalibrated gyro) shows as consistently large
-// innovations and inflates the variance until it fits (detail::MismatchMonitor).
+// innovations and inflates the variance until it fits (detail::MismatchMonitor); the jump
+// that refit made stays in σ until half a second of frames confirmed it (detail::RefitMemory).
 // Wrap-safe at ±180° (the offset is small; headings are wrapped once). Pure, no heap.
 
 #include <cstdint>
@@ -70,6 +71,7 @@ class HeadingFilter {
   double offset_rad_ = 0.0;   ///< heading − FC yaw
   double var_rad2_ = 0.0;     ///< of offset_rad_
   detail::MismatchMonitor monitor_;
+  detail::RefitMemory refit_;
 };
 
 }  // namespace tvp::pipeline

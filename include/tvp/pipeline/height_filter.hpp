@@ -20,7 +20,8 @@
 // The paper's §3.4 limit: the height correction per update is at most
 // max_correction_m_s·Δt; what it withholds is reported as lag in σ. A model that no longer
 // fits (a manoeuvre beyond velocity_change_m_s) inflates the covariance until it fits
-// (detail::MismatchMonitor). Pure, fixed-size Eigen, no heap.
+// (detail::MismatchMonitor); the jump that refit made stays in σ until half a second of
+// frames confirmed it (detail::RefitMemory). Pure, fixed-size Eigen, no heap.
 
 #include <cstdint>
 
@@ -84,6 +85,7 @@ class HeightFilter {
   Vec3 x_ = Vec3::Zero();  ///< h (m), rate (m/s), baro bias (m)
   Mat3 P_ = Mat3::Zero();
   detail::MismatchMonitor vision_monitor_, baro_monitor_;
+  detail::RefitMemory refit_;
 };
 
 }  // namespace tvp::pipeline

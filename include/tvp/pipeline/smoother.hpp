@@ -15,7 +15,8 @@
 // prediction by at most max_correction·Δt (m/s × s), the direction of a horizontal
 // correction kept; what the limit withholds is reported as lag. A model that no longer
 // fits (a manoeuvre beyond velocity_change) inflates the covariance until it does
-// (detail::MismatchMonitor). Only the white part of a measurement's σ (the detector's
+// (detail::MismatchMonitor), the jump it made staying in σ until half a second of frames
+// confirmed it (detail::RefitMemory). Only the white part of a measurement's σ (the detector's
 // pixel noise) is averaged; the caller adds the correlated part (attitude bias, mount,
 // height) to the fix's σ.
 //
@@ -132,6 +133,7 @@ class Smoother {
   double out_yaw_rad_ = 0.0;
   detail::CvAxis axis_[3];  ///< predict: north, east, down
   detail::MismatchMonitor monitor_h_, monitor_v_;
+  detail::RefitMemory refit_h_, refit_v_;
   std::int64_t last_accepted_t_ns_ = 0;
   Eigen::Vector3d last_accepted_ned_m_ = Eigen::Vector3d::Zero();  ///< raw, for the gate
   int run_ = 0;         ///< consecutive accepted measurements since the last (re)start
