@@ -4,7 +4,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 
 # Debian ships GeographicLib's Find module, not a config package.
-list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
+# (In the sysroot when cross-compiling; CMAKE_SYSROOT is empty natively.)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SYSROOT}/usr/share/cmake/geographiclib)
 find_package(GeographicLib 2.1 REQUIRED)
 if(NOT TARGET GeographicLib::GeographicLib)
   add_library(GeographicLib::GeographicLib INTERFACE IMPORTED)
@@ -19,6 +20,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(LIBSYSTEMD IMPORTED_TARGET libsystemd)
 pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
+# Video decoding/encoding of recordings (src/recording): FFmpeg's libraries directly, for
+# the luma plane without colour conversion and the codecs' own threads; zstd for the
+# search-region mode.
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

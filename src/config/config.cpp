@@ -213,11 +213,13 @@ class Section {
 };
 
 const std::vector<std::string> kSections = {"camera",    "mount",  "target",    "survey",      "detector",
-                                            "telemetry", "height", "smoothing", "uncertainty", "outputs"};
+                                            "telemetry", "height", "smoothing", "uncertainty", "outputs",
+                                            "capture",   "recording"};
 /// Every section a `--set` may name, nested ones included.
 const std::vector<std::string> kSetSections = {"camera",    "mount",       "target",  "survey",
                                                "detector",  "telemetry",   "height",  "smoothing",
-                                               "uncertainty", "outputs", "outputs.nmea", "outputs.mavlink"};
+                                               "uncertainty", "outputs", "outputs.nmea", "outputs.mavlink",
+                                               "capture", "recording"};
 
 void read_camera(const Context& ctx, const toml::table& root, CameraConfig& c) {
   Section s(ctx, &root, "camera");
@@ -410,8 +412,31 @@ std::uint8_t mavlink_id(Section& s, const char* key, std::uint8_t def) {
   return static_cast<std::uint8_t>(s.integer(key, def, 1, 255));
 }
 
+/// `device`, `baud`, `rtscts` of a serial line (the daemon opens it; a replay only checks it).
+void read_port(Section& s, serial::SerialConfig& port) {
+  port.device = s.string("device", port.device);
+  port.baud = s.integer("baud", port.baud, 50, 4'000'000);
+  if (!serial::baud_supported(port.baud))
+    s.fail("baud", s.node("baud"), std::to_string(port.baud) + " is not a standard rate (9600, 57600, 115200, 230400, "
+                                                              "460800, 921600, …)");
+  port.rtscts = s.boolean("rtscts", port.rtscts);
+}
+
+std::string describe_number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
 void read_outputs(const Context& ctx, const toml::table& root, output::OutputsConfig& o) {
   Section s(ctx, &root, "outputs");
+  constexpr double kNsPerMs = 1e6;
+  o.utc.max_slew_ppm = s.number("utc_slew_ppm", o.utc.max_slew_ppm, Range{0.0, 100000.0, true, false});
+  o.utc.system_clock_max_error_ns = static_cast<std::int64_t>(
+      s.number("utc_system_clock_max_error_ms", static_cast<double>(o.utc.system_clock_max_error_ns) / kNsPerMs,
+               above(0.0)) *
+      kNsPerMs);
+
   Section n = s.sub("nmea");
   o.nmea = n.boolean("enabled", o.nmea);
   link::NmeaConfig& nc = o.nmea_config;
@@ -426,13 +451,26 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   nc.gsa = n.boolean("gsa", nc.gsa);
   nc.gst = n.boolean("gst", nc.gst);
   nc.hdt = n.boolean("hdt", nc.hdt);
+  nc.zda = n.boolean("zda", nc.zda);
   nc.satellites = n.integer("satellites", nc.satellites, 0, 99);
   nc.fix_quality = n.integer("fix_quality", nc.fix_quality, 1, 8);
   nc.geoid_separation_m = n.number("geoid_separation_m", nc.geoid_separation_m, between(-200.0, 200.0));
   nc.uere_m = n.number("uere_m", nc.uere_m, above(0.0));
   nc.velocity.tau_s = n.number("velocity_tau_s", nc.velocity.tau_s, at_least(0.0));
   nc.velocity.max_gap_s = n.number("velocity_max_gap_s", nc.velocity.max_gap_s, above(0.0));
+  read_port(n, o.nmea_port);
   n.finish();
+  // Combinations a flight controller would silently drop (src/link/README.md).
+  if (!nc.gga) n.fail("gga", n.node("gga"), "must be true: PX4 takes the fix type only from GGA, ArduPilot needs GGA for a fix");
+  if (!nc.rmc) n.fail("rmc", n.node("rmc"), "must be true: ArduPilot needs RMC for a fix and takes the date from it");
+  if (nc.hdt && nc.rate_hz < link::kNmeaMinHdtRateHz) {
+    // Point at hdt if the file sets it, else at rate_hz (hdt is on by default).
+    const char* key = n.node("hdt") ? "hdt" : "rate_hz";
+    n.fail(key, n.node(key),
+           "hdt = true needs rate_hz >= 4, got rate_hz = " + describe_number(nc.rate_hz) +
+               ": ArduPilot drops the GPS yaw when the last HDT is more than 300 ms older than a fix, so below "
+               "4 Hz one lost HDT loses the heading; raise rate_hz or set hdt = false");
+  }
   try {
     link::validate(nc);
   } catch (const std::invalid_argument& e) {
@@ -470,7 +508,6 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   mc.velocity.max_gap_s = m.number("velocity_max_gap_s", mc.velocity.max_gap_s, above(0.0));
   mc.unmeasured_angle_variance_rad2 =
       m.number("unmeasured_angle_variance_rad2", mc.unmeasured_angle_variance_rad2, above(0.0));
-  constexpr double kNsPerMs = 1e6;
   mc.time_sync.max_rtt_ns = static_cast<std::int64_t>(
       m.number("timesync_max_rtt_ms", static_cast<double>(mc.time_sync.max_rtt_ns) / kNsPerMs, above(0.0)) * kNsPerMs);
   mc.time_sync.reset_threshold_ns = static_cast<std::int64_t>(
@@ -482,6 +519,7 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
   mc.time_sync.one_way_window_ns = static_cast<std::int64_t>(
       m.number("timesync_window_ms", static_cast<double>(mc.time_sync.one_way_window_ns) / kNsPerMs, above(0.0)) *
       kNsPerMs);
+  read_port(m, o.mavlink_port);
   m.finish();
   try {
     link::validate(mc);
@@ -489,6 +527,73 @@ void read_outputs(const Context& ctx, const toml::table& root, output::OutputsCo
     m.fail("", nullptr, e.what());
   }
   s.finish();
+  try {
+    link::validate(o.utc);
+  } catch (const std::invalid_argument& e) {
+    s.fail("", nullptr, e.what());
+  }
+  // The line budgets and ArduPilot's 150 ms window, from the encoders' worst-case sizes.
+  if (auto p = output::check_lines(o)) {
+    Section& sec = p->section == "outputs.nmea" ? n : m;
+    sec.fail(p->key, sec.node(p->key.c_str()), p->message);
+  }
+}
+
+/// [capture] (tvp/capture/params.hpp). Self-contained: the keys, then the size against
+/// [camera], then CaptureParams' own consistency check, each error naming its key.
+void read_capture(const Context& ctx, const toml::table& root, const geometry::Intrinsics& camera,
+                  capture::CaptureParams& c) {
+  namespace cap = tvp::capture;
+  Section s(ctx, &root, "capture");
+  c.source = *cap::source_kind_from_string(
+      s.string("source", std::string(cap::to_string(c.source)), {"v4l2", "libcamera", "file"}));
+  c.device = s.string("device", c.device);
+  c.pixel_format = *cap::pixel_format_from_string(s.string(
+      "pixel_format", std::string(cap::to_string(c.pixel_format)), {"auto", "grey", "nv12", "nv16", "yuv420", "yuyv", "uyvy"}));
+  // 0 (the default) = [camera]'s size.
+  c.width_px = s.integer("width_px", 0, 0, 100000);
+  c.height_px = s.integer("height_px", 0, 0, 100000);
+  c.fps = s.number("fps", c.fps, between(0.0, 1000.0));
+  constexpr int kMaxExposureUs = 10'000'000;  // 10 s: beyond any video exposure
+  c.exposure_us = s.integer("exposure_us", c.exposure_us, 0, kMaxExposureUs);
+  c.max_exposure_us = s.integer("max_exposure_us", c.max_exposure_us, 0, kMaxExposureUs);
+  c.gain = s.number("gain", c.gain, at_least(0.0));
+  c.buffers = s.integer("buffers", c.buffers, cap::kMinBuffers, cap::kMaxBuffers);
+  c.stall_timeout_ms = s.integer("stall_timeout_ms", c.stall_timeout_ms, 1, 600'000);
+  c.readout_us = s.integer("readout_us", c.readout_us, 0, 1'000'000);
+  c.file_pace = *cap::file_pace_from_string(s.string("file_pace", std::string(cap::to_string(c.file_pace)),
+                                                     {"realtime", "fast"}));
+  s.finish();
+
+  // The pipeline's camera model is for one image size: the frames must have it.
+  if (c.width_px == 0 && c.height_px == 0) {
+    c.width_px = camera.width_px;
+    c.height_px = camera.height_px;
+  } else if (c.width_px != camera.width_px || c.height_px != camera.height_px) {
+    const char* key = c.width_px != camera.width_px ? "width_px" : "height_px";
+    s.fail(key, s.node(key),
+           std::to_string(c.width_px) + "x" + std::to_string(c.height_px) + " disagrees with [camera] " +
+               std::to_string(camera.width_px) + "x" + std::to_string(camera.height_px) +
+               " (set both, or leave [capture] width_px/height_px at 0)");
+  }
+  if (c.source == cap::SourceKind::file && !c.device.empty()) {
+    std::filesystem::path p(c.device);
+    if (p.is_relative() && !ctx.base_dir.empty()) c.device = (std::filesystem::path(ctx.base_dir) / p).string();
+  }
+  if (const auto e = cap::validate(c)) s.fail(e->key, s.node(e->key.c_str()), e->message);
+}
+
+/// [recording] (tvp/recording/params.hpp): the keys, then RecordingParams' own check.
+void read_recording(const Context& ctx, const toml::table& root, recording::RecordingParams& r) {
+  Section s(ctx, &root, "recording");
+  const std::string mode = s.string("mode", recording::to_string(r.mode), {"region", "ffv1", "h264", "h265", "png"});
+  recording::recording_mode_from_string(mode, r.mode);
+  r.bitrate_kbps = s.integer("bitrate_kbps", r.bitrate_kbps, recording::kMinBitrateKbps, recording::kMaxBitrateKbps);
+  r.keyframe_interval_s = s.number("keyframe_interval_s", r.keyframe_interval_s,
+                                   between(recording::kMinKeyframeIntervalS, recording::kMaxKeyframeIntervalS));
+  r.encoder = s.string("encoder", r.encoder);
+  s.finish();
+  if (const auto e = recording::validate(r)) s.fail(e->key, s.node(e->key.c_str()), e->message);
 }
 
 void apply_overrides(Context& ctx, toml::table& root, const std::vector<Override>& overrides) {
@@ -551,6 +656,8 @@ Config from_table(Context& ctx, toml::table& root, const std::vector<Override>& 
   read_smoothing(ctx, root, cfg.smoothing);
   read_uncertainty(ctx, root, cfg.uncertainty);
   read_outputs(ctx, root, cfg.outputs);
+  read_capture(ctx, root, cfg.camera.intrinsics, cfg.capture);
+  read_recording(ctx, root, cfg.recording);
   return cfg;
 }
 
@@ -597,6 +704,8 @@ Config defaults() {
                                                           cfg.camera.fov_y_deg * kDegToRad)
                               .intrinsics();
   cfg.detector.fx_px = cfg.camera.intrinsics.fx_px;
+  cfg.capture.width_px = cfg.camera.width_px;
+  cfg.capture.height_px = cfg.camera.height_px;
   return cfg;
 }
 

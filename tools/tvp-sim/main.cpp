@@ -3,13 +3,27 @@
 //
 //   tvp-sim --scenario landing --out DIR [--config FILE] [--width 1280 --height 720]
 //           [--fps 30] [--duration-s N] [--seed N] [--noise-model paper|none] [--height-m 220]
+//           [--format auto|mkv|png|ffv1|h264|h265|region] [--bitrate-kbps N]
+//           [--keyframe-interval-s S] [--encoder auto|software|NAME]
+//           [--utc-start 2024-06-01T10:00:00Z | --no-utc]
+//
+// --format region runs the daemon's pipeline on every rendered frame (as tvpd would,
+// telemetry fed up to the frame time + latency + max gap) to know its search region, and
+// writes the fixes it gave as fixes.csv: the replay of such a recording must reproduce them.
+//
+// frames.csv carries each frame's UTC (column utc_ns) from a fixed simulated date, so that
+// a replay of a rendered flight is stamped like a real recording, deterministically.
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -19,7 +33,11 @@
 #include <toml++/toml.h>
 
 #include "tvp/config/config.hpp"
+#include "interrupt.hpp"
+#include "tvp/pipeline/pipeline.hpp"
+#include "tvp/recording/files.hpp"
 #include "tvp/recording/csv.hpp"
+#include "tvp/recording/output_files.hpp"
 #include "tvp/recording/recording.hpp"
 #include "tvp/sim/flight.hpp"
 #include "tvp/sim/random.hpp"
@@ -48,6 +66,9 @@ struct Args {
   double drift = 1.0;
   std::string keyframes;
   std::string format = "auto";
+  int bitrate_kbps = 8000;
+  double keyframe_interval_s = 1.0;
+  std::string encoder = "auto";
   int threads = 1;
   double sensor_noise_dn = 1.0;
   double exposure_ms = 4.0;
@@ -64,7 +85,34 @@ struct Args {
   double climb_rate_m_s = 4.0, climb_accel_m_s2 = 2.0;
   double handoff_speed_m_s = 1.0, handoff_accel_m_s2 = 1.0, handoff_dir_deg = 90.0, handoff_margin_px = 24.0,
          handoff_hold_s = 2.0;
+  /// UTC of the first frame; the fixed default keeps renders (and their replays) identical.
+  std::string utc_start = "2024-06-01T10:00:00Z";
+  bool no_utc = false;
 };
+
+/// "YYYY-MM-DDThh:mm:ss[.fff]Z" → Unix time, ns.
+std::int64_t parse_utc(const std::string& text) {
+  int y = 0, mo = 0, d = 0, h = 0, mi = 0, sec = 0, used = 0;
+  const bool ok = std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d%n", &y, &mo, &d, &h, &mi, &sec, &used) == 6;
+  std::int64_t frac_ns = 0;
+  std::size_t i = ok ? static_cast<std::size_t>(used) : 0;
+  if (ok && i < text.size() && text[i] == '.') {
+    std::int64_t scale = 100'000'000;
+    for (++i; i < text.size() && std::isdigit(static_cast<unsigned char>(text[i])) && scale > 0; ++i, scale /= 10)
+      frac_ns += (text[i] - '0') * scale;
+  }
+  if (!ok || i + 1 != text.size() || text[i] != 'Z' || y < 1970 || mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 ||
+      mi > 59 || sec > 60)
+    throw std::runtime_error("--utc-start " + text + ": expected YYYY-MM-DDThh:mm:ss[.fff]Z (UTC)");
+  std::tm tm{};
+  tm.tm_year = y - 1900;
+  tm.tm_mon = mo - 1;
+  tm.tm_mday = d;
+  tm.tm_hour = h;
+  tm.tm_min = mi;
+  tm.tm_sec = sec;
+  return static_cast<std::int64_t>(::timegm(&tm)) * 1'000'000'000 + frac_ns;
+}
 
 std::string number(double v, int decimals = 9) {
   std::string s;
@@ -128,8 +176,52 @@ void write_calibration(const std::string& path, const tvp::geometry::Intrinsics&
      << "distortion_coefficients" << D;
 }
 
-int run(const Args& a) {
+// Every number on the command line is checked before anything is rendered: a NaN, a
+// negative duration or a zero frame rate is a mistake to report, not to replace silently.
+void check_number(const char* flag, double v, double lo, double hi, bool lo_open = false) {
+  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+  if (ok) return;
+  std::ostringstream os;
+  os << flag << " " << v << ": expected a number " << (lo_open ? "> " : ">= ") << lo;
+  if (std::isfinite(hi)) os << " and <= " << hi;
+  throw std::runtime_error(os.str());
+}
+
+void check_args(const Args& a, bool duration_given) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (duration_given) check_number("--duration-s", a.duration_s, 0.0, 24.0 * 3600.0, true);
+  check_number("--fps", a.fps, 0.0, 1000.0, true);
+  check_number("--height-m", a.height_m, 0.0, 100000.0, true);
+  check_number("--start-height-m", a.start_height_m, 0.0, 100000.0, true);
+  check_number("--end-height-m", a.end_height_m, 0.0, 100000.0, true);
+  check_number("--yaw-deg", a.yaw_deg, -360.0, 360.0);
+  check_number("--rock-deg", a.rock_deg, 0.0, 45.0);
+  check_number("--rock-hz", a.rock_hz, 0.0, 100.0, true);
+  check_number("--drift", a.drift, 0.0, kInf);
+  check_number("--sensor-noise-dn", a.sensor_noise_dn, 0.0, 255.0);
+  check_number("--exposure-ms", a.exposure_ms, 0.0, 1000.0);
+  check_number("--psf-px", a.psf_px, 0.0, 100.0);
+  check_number("--telemetry-latency-ms", a.telemetry_latency_ms, -1000.0, 1000.0);
+  if (!(a.drop_frames >= 0.0 && a.drop_frames < 1.0)) throw std::runtime_error("--drop-frames must be in [0, 1)");
+  if (a.threads < 1) throw std::runtime_error("--threads " + std::to_string(a.threads) + ": expected >= 1");
+  if (a.max_supersample < 1)
+    throw std::runtime_error("--max-supersample " + std::to_string(a.max_supersample) + ": expected >= 1");
+  if (a.width_px < 0 || a.height_px < 0) throw std::runtime_error("--width and --height must be > 0");
+}
+
+int run(const Args& a, bool duration_given) {
   using namespace tvp;
+  check_args(a, duration_given);
+  // The recording is rendered under a hidden name beside --out and renamed when complete,
+  // so --out never holds half a recording (an interrupted render leaves nothing that blocks
+  // a rerun). --out must be new or empty.
+  {
+    std::error_code ec;
+    if (fs::exists(fs::path(a.out) / recording::RecordingLayout::frames_csv, ec))
+      throw std::runtime_error("--out " + a.out + ": already holds a recording (frames.csv exists); choose a new directory");
+    if (fs::exists(a.out, ec) && (!fs::is_directory(a.out, ec) || !fs::is_empty(a.out, ec)))
+      throw std::runtime_error("--out " + a.out + ": exists and is not an empty directory; choose a new one");
+  }
   const auto kind = sim::scenario_from_string(a.scenario);
   if (!kind)
     throw std::runtime_error("--scenario " + a.scenario +
@@ -217,7 +309,6 @@ int run(const Args& a) {
       throw std::runtime_error("--attitude-gap " + g + ": expected START_S,DURATION_S (e.g. 3.5,0.2)");
     timing.attitude_gaps.push_back({*start, *len});
   }
-  if (!(a.drop_frames >= 0.0 && a.drop_frames < 1.0)) throw std::runtime_error("--drop-frames must be in [0, 1)");
   const std::vector<std::int64_t> t_ns = sim::frame_times_ns(timing, duration_s, a.seed);
   if (t_ns.empty()) throw std::runtime_error("--duration-s gives no frames at this --fps");
   sim::TelemetryNoise noise;
@@ -226,13 +317,51 @@ int run(const Args& a) {
       sim::make_telemetry(*trajectory, timing, noise, t_ns.front(), t_ns.back(), a.seed);
   const sim::GainSchedule gain(duration_s, !a.no_gain_changes, a.seed);
 
-  fs::create_directories(a.out);
-  recording::VideoFormat format = recording::VideoFormat::png_sequence;
-  if (a.format == "mkv" || (a.format == "auto" && recording::ffv1_round_trip_works(a.out)))
-    format = recording::VideoFormat::ffv1_mkv;
-  else if (a.format != "auto" && a.format != "png")
-    throw std::runtime_error("--format " + a.format + ": expected auto, mkv or png");
-  recording::RecordingWriter writer(a.out, {format, camera.width_px(), camera.height_px(), a.fps});
+  recording::RecordingMode format = recording::RecordingMode::png_sequence;
+  if (a.format != "auto" && a.format != "mkv" && !recording::recording_mode_from_string(a.format, format))
+    throw std::runtime_error("--format " + a.format + ": expected auto, mkv, png, ffv1, h264, h265 or region");
+  recording::RecordingParams rp;
+  rp.mode = format;
+  rp.bitrate_kbps = a.bitrate_kbps;
+  rp.keyframe_interval_s = a.keyframe_interval_s;
+  rp.encoder = a.encoder;
+  if (a.format != "auto" && a.format != "mkv")
+    if (const auto e = recording::validate(rp)) throw std::runtime_error("--" + e->key + ": " + e->message);
+  recording::StagedDirectory staging(a.out, "tvp-sim");
+  const std::string dir = staging.staging_dir();
+  if (a.format == "mkv" || (a.format == "auto" && recording::ffv1_round_trip_works(dir)))
+    format = recording::RecordingMode::ffv1_mkv;
+  const bool live = format == recording::RecordingMode::regions;
+  const std::int64_t utc0_ns = a.no_utc ? 0 : parse_utc(a.utc_start);
+  recording::RecordingWriter writer(
+      dir, {format, camera.width_px(), camera.height_px(), a.fps, rp.encoder_options(), !a.no_utc});
+
+  // The recording's config, written now: a region recording's live pipeline runs on exactly
+  // the configuration its replay will read.
+  std::string calibration_name;
+  if (!cfg.camera.calibration_file.empty()) {
+    calibration_name = "camera.yml";
+    write_calibration((fs::path(dir) / calibration_name).string(), camera.intrinsics());
+  }
+  const std::string config_text = recording_config_text(cfg, calibration_name, a.config, a);
+  writer.write_config(config_text);
+  std::optional<pipeline::Pipeline> pipe;
+  std::optional<recording::FixesCsvWriter> live_fixes;
+  // The live pipeline is fed the telemetry as telemetry.csv holds it (its decimals), so
+  // that a replay of the recording sees exactly what the live run saw.
+  recording::write_telemetry(writer.telemetry(), telemetry);
+  writer.telemetry().flush();
+  recording::TelemetryLog fed;
+  if (live) {
+    fed = recording::read_telemetry_csv((fs::path(dir) / recording::RecordingLayout::telemetry_csv).string());
+    pipe.emplace(config::load_string(config_text, (fs::path(dir) / "config.toml").string(), dir, {}));
+    live_fixes.emplace((fs::path(dir) / recording::RecordingLayout::fixes_csv).string());
+  }
+  // As the daemon (and tvp-replay): a frame is processed once the telemetry bracketing its
+  // exposure has arrived, i.e. with every sample up to t + latency + max gap.
+  const std::int64_t lookahead_ns =
+      static_cast<std::int64_t>(std::llround((cfg.telemetry.latency_ms + cfg.telemetry.max_gap_ms) * 1e6));
+  std::size_t ia = 0, ih = 0;
 
   std::vector<recording::TruthRow> truth;
   truth.reserve(t_ns.size());
@@ -243,6 +372,7 @@ int run(const Args& a) {
   cv::Mat frame;
   const auto at = [&](std::int64_t t) { return static_cast<double>(t - timing.t0_ns) * 1e-9; };
   for (std::size_t i = 0; i < t_ns.size(); ++i) {
+    tools::InterruptGuard::check();
     const double ts = at(t_ns[i]);
     sim::FrameParams fp;
     fp.pose = trajectory->pose(ts);
@@ -252,7 +382,17 @@ int run(const Args& a) {
     fp.gain = gain.gain(ts);
     fp.noise_seed = sim::Rng::derive(a.seed, 1000 + i);
     renderer.render(fp, frame);
-    writer.write_frame(frame, t_ns[i]);
+    const std::optional<std::int64_t> utc_ns =
+        a.no_utc ? std::nullopt : std::optional<std::int64_t>(utc0_ns + (t_ns[i] - t_ns.front()));
+    if (pipe) {
+      while (ia < fed.attitude.size() && fed.attitude[ia].t_ns <= t_ns[i] + lookahead_ns) pipe->push(fed.attitude[ia++]);
+      while (ih < fed.height.size() && fed.height[ih].t_ns <= t_ns[i] + lookahead_ns) pipe->push(fed.height[ih++]);
+      const pipeline::FrameResult& r = pipe->process(frame, t_ns[i]);
+      live_fixes->write(r.fix);
+      writer.write_frame(frame, t_ns[i], r.detection != nullptr ? r.detection->search_region : cv::Rect(), utc_ns);
+    } else {
+      writer.write_frame(frame, t_ns[i], utc_ns);
+    }
     truth.push_back(sim::truth_row(t_ns[i], fp.pose, camera, mount, local, renderer.scene().target));
     render_ms.push_back(renderer.stats().render_ms);
     sensor_ms += renderer.stats().sensor_ms;
@@ -260,15 +400,11 @@ int run(const Args& a) {
     supersampled += renderer.stats().pixels_supersampled;
     if ((i + 1) % 100 == 0) std::fprintf(stderr, "tvp-sim: %zu/%zu frames\n", i + 1, t_ns.size());
   }
-  recording::write_telemetry(writer.telemetry(), telemetry);
-  std::string calibration_name;
-  if (!cfg.camera.calibration_file.empty()) {
-    calibration_name = "camera.yml";
-    write_calibration((fs::path(a.out) / calibration_name).string(), camera.intrinsics());
-  }
-  writer.write_config(recording_config_text(cfg, calibration_name, a.config, a));
   writer.close();
-  recording::write_truth_csv((fs::path(a.out) / recording::RecordingLayout::truth_csv).string(), truth);
+  if (live_fixes) live_fixes->close();
+  recording::write_truth_csv((fs::path(dir) / recording::RecordingLayout::truth_csv).string(), truth);
+  tools::InterruptGuard::check();
+  staging.commit_as_new();
 
   std::vector<double> sorted = render_ms;
   std::sort(sorted.begin(), sorted.end());
@@ -276,8 +412,14 @@ int run(const Args& a) {
   for (double v : render_ms) mean += v;
   mean /= static_cast<double>(render_ms.size());
   const std::size_t n = t_ns.size();
-  std::printf("tvp-sim: %zu frames %dx%d (%s) -> %s\n", n, camera.width_px(), camera.height_px(),
-              format == recording::VideoFormat::ffv1_mkv ? "video.mkv FFV1" : "frames/*.png", a.out.c_str());
+  const recording::SinkStats& ws = writer.stats();
+  std::printf("tvp-sim: %zu frames %dx%d (%s, %s%s) -> %s\n", n, camera.width_px(), camera.height_px(),
+              recording::frames_file_name(format), writer.encoder_name().c_str(), live ? ", live fixes.csv" : "",
+              a.out.c_str());
+  std::printf("recorder: %.0f bytes/frame (%.3f MB/s at %.0f fps), %.2f ms/frame wall, %.2f ms CPU\n",
+              static_cast<double>(ws.bytes) / static_cast<double>(n),
+              static_cast<double>(ws.bytes) / static_cast<double>(n) * a.fps * 1e-6, a.fps,
+              ws.total_wall_ms / static_cast<double>(n), ws.total_cpu_ms / static_cast<double>(n));
   std::printf("render ms/frame: mean %.1f, median %.1f, p95 %.1f, max %.1f (wall, threads %d), CPU %.1f; sensor "
               "%.1f ms/frame; supersampled pixels/frame %.0f\n",
               mean, sorted[n / 2], sorted[std::min(n - 1, n * 95 / 100)], sorted.back(), a.threads,
@@ -332,7 +474,14 @@ int main(int argc, char** argv) {
   app.add_option("--rock-hz", a.rock_hz, "rocking frequency, Hz")->capture_default_str();
   app.add_option("--drift", a.drift, "scale of the random drift (0 = none)")->capture_default_str();
   app.add_option("--keyframes", a.keyframes, "keyframes CSV: t_s,north_m,east_m,down_m,roll_deg,pitch_deg,yaw_deg");
-  app.add_option("--format", a.format, "auto (FFV1 mkv if it round-trips, else PNG) | mkv | png")->capture_default_str();
+  app.add_option("--format", a.format,
+                 "auto (FFV1 mkv if it round-trips, else PNG) | mkv (= ffv1) | png | ffv1 | h264 | h265 | region "
+                 "(runs the pipeline live for the search regions, writes its fixes.csv)")
+      ->capture_default_str();
+  app.add_option("--bitrate-kbps", a.bitrate_kbps, "h264/h265 bitrate, kbit/s")->capture_default_str();
+  app.add_option("--keyframe-interval-s", a.keyframe_interval_s, "h264/h265 GOP; region: full-frame interval, s")
+      ->capture_default_str();
+  app.add_option("--encoder", a.encoder, "h264/h265: auto | software | an FFmpeg encoder name")->capture_default_str();
   app.add_option("--threads", a.threads, "render threads")->capture_default_str();
   app.add_option("--sensor-noise-dn", a.sensor_noise_dn, "read noise σ, DN (0 = noise-free images)")->capture_default_str();
   app.add_option("--exposure-ms", a.exposure_ms, "exposure time for the motion blur, ms")->capture_default_str();
@@ -346,9 +495,17 @@ int main(int argc, char** argv) {
   app.add_flag("--no-gain-changes", a.no_gain_changes, "keep exposure and gain constant");
   app.add_flag("--no-distractors", a.no_distractors, "plain ground: no lines, rectangles, helipad, tree shadows");
   app.add_flag("--shadow-on-target", a.shadow_on_target, "a mast's shadow across part of the target");
+  app.add_option("--utc-start", a.utc_start, "UTC of the first frame (frames.csv utc_ns), YYYY-MM-DDThh:mm:ss[.fff]Z")
+      ->capture_default_str();
+  app.add_flag("--no-utc", a.no_utc, "no utc_ns column (a recorder without a clock: replays use the fallback time)");
   CLI11_PARSE(app, argc, argv);
+  tvp::recording::quiet_libav_logging();
+  tvp::tools::InterruptGuard interrupts;
   try {
-    return run(a);
+    return run(a, app.count("--duration-s") > 0);
+  } catch (const tvp::tools::Interrupted& e) {
+    std::fprintf(stderr, "tvp-sim: %s\n", e.what());
+    return e.exit_code();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tvp-sim: %s\n", e.what());
     return 1;
