@@ -51,8 +51,11 @@ class RefitMemory {
   /// short against the FC's need for a settled heading after a yaw reset.
   static constexpr double kHold_s = 0.5;
 
+  /// A refit at t that moved the output by jump. A smaller one while an earlier jump is
+  /// still unconfirmed (a manoeuvre refits on every frame) does not prolong the earlier.
   void refitted(std::int64_t t_ns, double jump) noexcept {
-    jump_ = std::max(jump, unconfirmed(t_ns));
+    if (jump < unconfirmed(t_ns)) return;
+    jump_ = jump;
     t_ns_ = t_ns;
     have_ = true;
   }
