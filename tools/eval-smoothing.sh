@@ -36,7 +36,7 @@ replay=build/release/tools/tvp-replay/tvp-replay
 threads=$(nproc)
 
 # name | tvp-sim options. "e2e:" flights are the existing end-to-end flights
-# (tests/replay/test_replay_e2e.cpp, same commands) and the new ones of issue 10.
+# (tests/tools/test_tvp_replay_e2e.cpp, same commands) and the new ones of issue 10.
 flights=(
   # --- the existing e2e flights (must not get worse) ---
   "e2e:hover220_exact|--scenario hover --height-m 220 --width 1920 --height 1080 --duration-s 1 --noise-model none --seed 11"
@@ -46,7 +46,7 @@ flights=(
   "e2e:rocking220|--scenario hover --height-m 220 --width 1280 --height 720 --duration-s 2 --rock-deg 5 --rock-hz 0.5 --noise-model none --seed 15"
   "e2e:leave|--scenario leave --height-m 20 --width 320 --height 180 --duration-s 12 --seed 16"
   "e2e:no_target|--scenario no-target --height-m 30 --width 320 --height 180 --duration-s 60 --fps 15 --seed 17"
-  # --- the issue-10 e2e flights (tests/replay/test_smoothing_e2e.cpp, same commands) ---
+  # --- the issue-10 e2e flights (tests/tools/test_tvp_replay_smoothing_e2e.cpp, same commands) ---
   "e2e:fast_yaw_landing|--scenario landing --start-height-m 40 --end-height-m 0.5 --width 640 --height 360 --duration-s 8 --yaw-sweep-deg 124 --yaw-rate-deg-s 200 --yaw-dwell-s 0.5 --yaw-sweep-start-s 0.5 --max-supersample 3 --seed 21"
   "e2e:climb_8ms|--scenario climb --start-height-m 10 --end-height-m 30 --climb-rate-m-s 8 --climb-accel-m-s2 4 --width 640 --height 360 --duration-s 13 --fps 15 --max-supersample 3 --seed 22"
   "e2e:hover220_heading|--scenario hover --height-m 220 --width 1920 --height 1080 --duration-s 3 --fps 15 --seed 23"

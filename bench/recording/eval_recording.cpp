@@ -176,7 +176,7 @@ RunResult replay(const std::string& dir, const config::Config& cfg, const std::s
     feed.feed(pipe, row.t_ns);
     const auto& res = pipe.process(grey, row.t_ns);
     r.fixes.push_back(res.fix);
-    r.centre.push_back(res.detection && res.detection->found ? std::optional(res.detection->center_px) : std::nullopt);
+    r.centre.push_back(res.detection && res.detection->found ? std::optional(res.detection->centre_px) : std::nullopt);
   }
   r.wall_s = ms_since(t0) * 1e-3;
   r.fixes_csv = fixes_text(scratch, r.fixes);
@@ -232,7 +232,7 @@ int eval(const std::vector<std::string>& sources, const std::vector<std::string>
       feed.feed(pipe, row.t_ns);
       const auto& res = pipe.process(grey, row.t_ns);
       lossless.fixes.push_back(res.fix);
-      lossless.centre.push_back(res.detection && res.detection->found ? std::optional(res.detection->center_px)
+      lossless.centre.push_back(res.detection && res.detection->found ? std::optional(res.detection->centre_px)
                                                                      : std::nullopt);
       const cv::Rect region = res.detection ? res.detection->search_region : cv::Rect();
       for (auto& w : writers) w->write_frame(grey, row.t_ns, region);

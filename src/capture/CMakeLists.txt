@@ -2,7 +2,7 @@
 # backend, so that a program links only the backends it uses (src/capture/README.md).
 tvp_add_library(capture
   SOURCES luma.cpp timestamp.cpp log.cpp params.cpp handoff.cpp source.cpp
-  PUBLIC_DEPS Threads::Threads)
+  PUBLIC_DEPS tvp::core Threads::Threads)
 
 # V4L2 (Linux uAPI headers only).
 include(CheckIncludeFileCXX)
@@ -31,12 +31,10 @@ endif()
 
 # Recordings and video files, through tvp::recording (OpenCV); its own target keeps the
 # interface OpenCV-free.
-if(TARGET tvp::recording)
-  tvp_add_library(capture_file
-    SOURCES file/file_device.cpp
-    PUBLIC_DEPS tvp::capture
-    PRIVATE_DEPS tvp::recording opencv_core)
-endif()
+tvp_add_library(capture_file
+  SOURCES file/file_device.cpp
+  PUBLIC_DEPS tvp::capture
+  PRIVATE_DEPS tvp::recording opencv_core)
 
 # open_source(): the one entry point that picks a backend from CaptureParams::source.
 tvp_add_library(capture_open

@@ -20,14 +20,6 @@ std::string fmt(const char* f, double a, double b = 0.0, double c = 0.0, double 
   std::snprintf(buf, sizeof buf, f, a, b, c, d);
   return buf;
 }
-
-OutputsConfig validated(const OutputsConfig& c) {
-  link::validate(c.nmea_config);
-  link::validate(c.mavlink_config);
-  link::validate(c.utc);
-  if (auto p = check_lines(c)) throw std::invalid_argument(p->section + "." + p->key + ": " + p->message);
-  return c;
-}
 }  // namespace
 
 LineLoads line_loads(const OutputsConfig& c) {
@@ -102,8 +94,33 @@ std::optional<OutputsProblem> check_lines(const OutputsConfig& c) {
   return std::nullopt;
 }
 
-FixOutputs::FixOutputs(const OutputsConfig& config, const link::GeoPoint& origin)
-    : config_(validated(config)),
+void validate(const OutputsConfig& config) {
+  check_params(config);
+  try {
+    link::validate(config.nmea_config);
+  } catch (const ParamError& e) {
+    throw e.within("nmea");
+  }
+  try {
+    link::validate(config.mavlink_config);
+  } catch (const ParamError& e) {
+    throw e.within("mavlink");
+  }
+  for (const auto& [name, port] : {std::pair{"nmea", &config.nmea_port}, std::pair{"mavlink", &config.mavlink_port}}) {
+    if (!serial::baud_supported(port->baud))
+      throw ParamError(std::string(name) + ".baud", std::to_string(port->baud) +
+                                                        " is not a standard rate (9600, 57600, 115200, 230400, "
+                                                        "460800, 921600, …)");
+  }
+  link::validate(config.utc);  // its keys' ranges are the ones checked above
+  // The line budgets and ArduPilot's 150 ms window, from the encoders' worst-case sizes.
+  if (auto p = check_lines(config)) {
+    throw ParamError(p->section.substr(std::string_view("outputs.").size()) + "." + p->key, p->message);
+  }
+}
+
+FixOutputs::FixOutputs(const OutputsConfig& config, const GeodeticPoint& origin)
+    : config_((validate(config), config)),
       origin_(origin),
       nmea_(config.nmea_config),
       mavlink_(config.mavlink_config),

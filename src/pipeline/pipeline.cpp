@@ -23,10 +23,9 @@ double elapsed_ms(std::chrono::steady_clock::time_point a, std::chrono::steady_c
 
 }  // namespace
 
-SmootherParams smoother_params(const config::Config& cfg) {
-  const config::SmoothingConfig& s = cfg.smoothing;
+SmootherParams smoother_params(const SmoothingConfig& s) {
   SmootherParams p;
-  p.mode = s.mode == "paper_step" ? SmoothingMode::paper_step : SmoothingMode::predict;
+  p.mode = s.mode;
   p.step_h_m = s.step_h_m;
   p.step_v_m = s.step_v_m;
   p.step_yaw_rad = s.step_yaw_deg * kDegToRad;
@@ -43,8 +42,7 @@ SmootherParams smoother_params(const config::Config& cfg) {
   return p;
 }
 
-HeadingFilterParams heading_filter_params(const config::Config& cfg) {
-  const config::SmoothingConfig& s = cfg.smoothing;
+HeadingFilterParams heading_filter_params(const SmoothingConfig& s) {
   HeadingFilterParams p;
   p.fc_drift_rad = s.fc_yaw_drift_deg * kDegToRad;
   p.fc_scale_error = s.fc_yaw_scale_error;
@@ -53,23 +51,24 @@ HeadingFilterParams heading_filter_params(const config::Config& cfg) {
   return p;
 }
 
-HeightFilterParams height_filter_params(const config::Config& cfg) {
+HeightFilterParams height_filter_params(const SmoothingConfig& smoothing, const HeightConfig& height,
+                                        const UncertaintyConfig& uncertainty) {
   HeightFilterParams p;
-  p.velocity_change_m_s = cfg.smoothing.velocity_change_v_m_s;
-  p.max_correction_m_s = cfg.smoothing.max_correction_v_m_s;
-  p.baro_floor_m = cfg.uncertainty.baro_floor_m;
-  p.baro_fraction = cfg.uncertainty.baro_fraction;
-  p.baro_bias_time_s = cfg.height.baro_bias_time_s;
-  p.baro_white_fraction = cfg.height.baro_white_fraction;
+  p.velocity_change_m_s = smoothing.velocity_change_v_m_s;
+  p.max_correction_m_s = smoothing.max_correction_v_m_s;
+  p.baro_floor_m = uncertainty.baro_floor_m;
+  p.baro_fraction = uncertainty.baro_fraction;
+  p.baro_bias_time_s = height.baro_bias_time_s;
+  p.baro_white_fraction = height.baro_white_fraction;
   return p;
 }
 
-TelemetryParams telemetry_params(const config::Config& cfg) {
+TelemetryParams telemetry_params(const TelemetryConfig& telemetry, const HeightConfig& height) {
   TelemetryParams p;
-  p.max_gap_ns = ms_to_ns(cfg.telemetry.max_gap_ms);
-  p.latency_ns = ms_to_ns(cfg.telemetry.latency_ms);
-  p.baro_stale_ns = ms_to_ns(cfg.height.baro_stale_ms);
-  p.attitude_mode = cfg.telemetry.attitude_mode == "latest" ? AttitudeMode::latest : AttitudeMode::interpolate;
+  p.max_gap_ns = ms_to_ns(telemetry.max_gap_ms);
+  p.latency_ns = ms_to_ns(telemetry.latency_ms);
+  p.baro_stale_ns = ms_to_ns(height.baro_stale_ms);
+  p.attitude_mode = telemetry.attitude_mode;
   return p;
 }
 
@@ -83,21 +82,21 @@ Params validated(Params p) {
 
 }  // namespace
 
-Pipeline::Pipeline(const config::Config& cfg)
+Pipeline::Pipeline(const PipelineConfig& cfg)
     : cfg_(cfg),
-      camera_(config::to_camera(cfg)),
-      mount_(config::to_mount(cfg)),
-      frame_(config::to_survey_point(cfg)),
-      target_heading_rad_(config::survey_heading_rad(cfg)),
-      sources_(config::to_error_sources(cfg)),
-      vision_yaw_(cfg.telemetry.yaw_source == "vision"),
-      telemetry_(telemetry_params(cfg)),
+      camera_(cfg.camera.intrinsics),
+      mount_(cfg.mount.mount()),
+      frame_(cfg.survey.origin()),
+      target_heading_rad_(cfg.survey.heading_rad()),
+      sources_(cfg.uncertainty.sources()),
+      vision_yaw_(cfg.telemetry.yaw_source == YawSource::vision),
+      telemetry_(telemetry_params(cfg.telemetry, cfg.height)),
       detector_(cfg.target, cfg.detector, camera_.width_px(), camera_.height_px()),
-      smoother_(validated(smoother_params(cfg))),
-      predict_(cfg.smoothing.mode != "paper_step"),
-      fused_height_(cfg.height.mode != "vision_below"),
-      heading_(validated(heading_filter_params(cfg))),
-      height_(validated(height_filter_params(cfg))) {}
+      smoother_(validated(smoother_params(cfg.smoothing))),
+      predict_(cfg.smoothing.mode == SmoothingMode::predict),
+      fused_height_(cfg.height.mode == HeightMode::fused),
+      heading_(validated(heading_filter_params(cfg.smoothing))),
+      height_(validated(height_filter_params(cfg.smoothing, cfg.height, cfg.uncertainty))) {}
 
 void Pipeline::reset() {
   detector_.reset();
@@ -111,7 +110,7 @@ void Pipeline::reset() {
 
 bool Pipeline::locate(const detector::Detection& det, const geometry::Attitude& a, double height_m,
                       double sigma_height_m, double sigma_yaw_rad, Sigmas sigmas, Located& out) const {
-  const geometry::LocateInput in{det.center_px, a, height_m};
+  const geometry::LocateInput in{det.centre_px, a, height_m};
   const auto loc = geometry::locate(camera_, mount_, in);
   if (!loc || !loc->uav_from_target_ned_m.allFinite()) return false;
   out.ned_m = loc->uav_from_target_ned_m;
@@ -140,7 +139,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   RawMeasurement& raw = result_.raw;
   raw = RawMeasurement{};
   if (!det.found) {
-    raw.status = FixStatus::no_target;
+    raw.status = det.frame_ok ? FixStatus::no_target : FixStatus::bad_frame;
     return;
   }
   if (att.status != FixStatus::ok) {
@@ -150,7 +149,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   geometry::Attitude a = att.attitude;
   // The target's angle gives the heading from roll and pitch alone (§3.2.6); with
   // yaw_source = vision it also replaces the compass in the ray rotation.
-  raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.center_px, det.angle_rad, target_heading_rad_);
+  raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.centre_px, det.angle_rad, target_heading_rad_);
   raw.yaw_valid = std::isfinite(raw.yaw_rad);
   raw.sigma_angle_rad = cfg_.uncertainty.target_angle_deg_px / std::max(det.size_px, 1.0) * kDegToRad;
   raw.sigma_yaw_rad = std::hypot(cfg_.uncertainty.target_angle_deg_px / std::max(det.size_px, 1.0),
@@ -162,7 +161,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   // relative error of σ_size / size.
   std::optional<double> vision_h;
   if (det.size_px >= cfg_.height.vision_min_size_px) {
-    vision_h = geometry::vision_height(camera_, mount_, a, det.center_px, det.size_px,
+    vision_h = geometry::vision_height(camera_, mount_, a, det.centre_px, det.size_px,
                                        target::side_m(cfg_.target, det.target));
   }
   if (vision_h && std::isfinite(*vision_h) && *vision_h > 0.0) {

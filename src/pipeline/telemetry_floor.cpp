@@ -9,15 +9,15 @@
 
 namespace tvp::pipeline {
 
-TelemetryFloor telemetry_floor(const config::Config& cfg, const std::vector<AttitudeSample>& attitude,
+TelemetryFloor telemetry_floor(const PipelineConfig& cfg, const std::vector<AttitudeSample>& attitude,
                                const std::vector<HeightSample>& height, const std::vector<TruthPose>& truth,
                                const std::vector<double>& band_edges_m) {
-  const geometry::CameraModel camera = config::to_camera(cfg);
-  const geometry::Mount mount = config::to_mount(cfg);
-  const double target_heading_rad = config::survey_heading_rad(cfg);
-  const bool vision_yaw = cfg.telemetry.yaw_source == "vision";
+  const geometry::CameraModel camera(cfg.camera.intrinsics);
+  const geometry::Mount mount = cfg.mount.mount();
+  const double target_heading_rad = cfg.survey.heading_rad();
+  const bool vision_yaw = cfg.telemetry.yaw_source == YawSource::vision;
   // The whole flight's samples at once (the pipeline keeps a rolling window).
-  TelemetryBuffer tel(telemetry_params(cfg), std::max(attitude.size(), height.size()) + 2);
+  TelemetryBuffer tel(telemetry_params(cfg.telemetry, cfg.height), std::max(attitude.size(), height.size()) + 2);
   for (const AttitudeSample& s : attitude) tel.push(s);
   for (const HeightSample& s : height) tel.push(s);
 

@@ -91,8 +91,9 @@ TEST(CaptureSection, ErrorsNameFileLineAndKey) {
             "t.toml:2: [capture] exposure_us: 40000 exceeds max_exposure_us 20000");
   EXPECT_EQ(error_of("[capture]\nfps = 30\nstall_timeout_ms = 50\n"),
             "t.toml:3: [capture] stall_timeout_ms: 50 ms is shorter than 3 frames at 30 Hz");
+  // device is left at its default: the message points at the section (TomlSection::fail_param).
   EXPECT_EQ(error_of("[capture]\nsource = \"file\"\n"),
-            "t.toml: [capture] device: a file source needs a recording directory or a video file");
+            "t.toml:1: [capture] device: a file source needs a recording directory or a video file");
   EXPECT_EQ(error_of("[capture]\nexposure = 5\n").rfind("t.toml:2: [capture] exposure: unknown key (known keys: source, ", 0),
             0u);
   EXPECT_EQ(error_of("", {Override::parse("capture.buffers=1")}),

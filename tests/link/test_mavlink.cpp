@@ -149,7 +149,7 @@ TEST(MavlinkEncoder, FramesAreValidMavlink2) {
   append(s, [&](auto out) { return enc.heartbeat(true, out); });
   append(s, [&](auto out) { return enc.gps_input(f, 1'797'154'215'000'000'000, out); });
   append(s, [&](auto out) { return enc.vision_position_estimate(f, out); });
-  append(s, [&](auto out) { return enc.set_gps_global_origin(GeoPoint{48, 11, 470}, 5, out); });
+  append(s, [&](auto out) { return enc.set_gps_global_origin(GeodeticPoint{48, 11, 470}, 5, out); });
   append(s, [&](auto out) { return enc.landing_target(f, AttitudeSample{}, std::nullopt, out); });
   append(s, [&](auto out) { return enc.timesync_request(1, out); });
   append(s, [&](auto out) { return enc.set_message_interval(FcStream::attitude, 50, out); });
@@ -196,7 +196,7 @@ TEST(MavlinkEncoder, MaxFrameBytesBoundsEveryFrameWeWrite) {
   EXPECT_LE(enc.heartbeat(true, buf), max_frame_bytes(OutMessage::heartbeat));
   EXPECT_EQ(enc.gps_input(f, 4'102'444'799'000'000'000, buf), max_frame_bytes(OutMessage::gps_input));
   EXPECT_LE(enc.vision_position_estimate(f, buf), max_frame_bytes(OutMessage::vision_position_estimate));
-  EXPECT_LE(enc.set_gps_global_origin(GeoPoint{-89, -179, 4000}, 1, buf), max_frame_bytes(OutMessage::set_gps_global_origin));
+  EXPECT_LE(enc.set_gps_global_origin(GeodeticPoint{-89, -179, 4000}, 1, buf), max_frame_bytes(OutMessage::set_gps_global_origin));
   EXPECT_LE(enc.landing_target(f, AttitudeSample{0, 0.1, -0.1, 2.0}, std::nullopt, buf),
             max_frame_bytes(OutMessage::landing_target));
   EXPECT_LE(enc.timesync_request(1, buf), max_frame_bytes(OutMessage::timesync));

@@ -5,7 +5,7 @@
 //   tvp-replay RECORDING [--config FILE] [--set section.key=value …] [--out DIR]
 //              [--reference FILE] [--video-out FILE] [--realtime] [--quiet]
 //
-// RECORDING is a recording directory (conventions.md) or a plain video file with
+// RECORDING is a recording directory (docs/conventions.md) or a plain video file with
 // --telemetry (and --frames, or the video's frame rate). Every output is written to a
 // temporary name and renamed only when the whole run succeeded: an error leaves nothing
 // half-written. Exit code 0 on success, 1 on any input or configuration error.
@@ -282,7 +282,7 @@ int run(const Options& o) {
   std::optional<tvp::pipeline::ReferenceTrack> reference;
   std::optional<tvp::replay::Visibility> visibility;
   if (!o.reference.empty()) {
-    const tvp::geometry::LocalFrame local(tvp::config::to_survey_point(cfg));
+    const tvp::geometry::LocalFrame local(cfg.survey.origin());
     std::vector<tvp::pipeline::ReferencePoint> pts;
     tvp::replay::Visibility vis;
     for (const auto& r : in.truth) {
@@ -332,7 +332,7 @@ int run(const Options& o) {
   // for frames without one, the fixed fallback (link::kFallbackUtcUnixNs + t_ns): the same
   // input always gives the same bytes. A replay has no FC local position: PX4-mode
   // LANDING_TARGET is not sent.
-  tvp::output::FixOutputs fc_outputs(cfg.outputs, tvp::config::to_origin(cfg));
+  tvp::output::FixOutputs fc_outputs(cfg.outputs, cfg.survey.origin());
   tvp::link::UtcTimeline utc(cfg.outputs.utc);
   std::optional<FileSink> nmea_sink, mavlink_sink;
   if (cfg.outputs.nmea) nmea_sink.emplace(out.staged("nmea.txt"));
@@ -368,13 +368,16 @@ int run(const Options& o) {
     if (row.utc_ns) utc.offer(tvp::link::UtcSource::recording, *row.utc_ns, t);
     const auto d1 = std::chrono::steady_clock::now();
     tvp::tools::InterruptGuard::check();
-    if (i == 0 && (grey.cols != pipe.camera().width_px() || grey.rows != pipe.camera().height_px())) {
+    // Frames are checked here, where they enter; the pipeline itself never throws.
+    if (!pipe.accepts(grey)) {
       // Name the file the size came from: the calibration when there is one.
       const std::string size_from = cfg.camera.calibration_file.empty()
                                         ? "[camera] in " + cfg.path
                                         : "the calibration " + cfg.camera.resolved_calibration_path;
-      throw std::runtime_error(in.video + ": frames are " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
-                               " but " + size_from + " is " + std::to_string(pipe.camera().width_px()) + "x" +
+      throw std::runtime_error(in.video + ": " + (i == 0 ? std::string("frames are ") : "frame " + std::to_string(i) + " is ") +
+                               std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                               (grey.type() == CV_8UC1 ? "" : " (not 8-bit grey)") + " but " + size_from +
+                               " is " + std::to_string(pipe.camera().width_px()) + "x" +
                                std::to_string(pipe.camera().height_px()));
     }
     while (ia < in.telemetry.attitude.size() && in.telemetry.attitude[ia].t_ns <= t + lookahead_ns) {

@@ -15,7 +15,6 @@
 
 #include <opencv2/core/mat.hpp>
 
-#include "tvp/config/config.hpp"
 #include "tvp/core/fix.hpp"
 #include "tvp/core/telemetry.hpp"
 #include "tvp/detector/detector.hpp"
@@ -23,10 +22,26 @@
 #include "tvp/geometry/geodesy.hpp"
 #include "tvp/pipeline/heading_filter.hpp"
 #include "tvp/pipeline/height_filter.hpp"
+#include "tvp/pipeline/params.hpp"
 #include "tvp/pipeline/smoother.hpp"
 #include "tvp/pipeline/telemetry_buffer.hpp"
 
 namespace tvp::pipeline {
+
+/// What the pipeline is built from: one parameter struct per configuration section it
+/// uses (tvp::config::Config reads them from a file and adds the outputs). camera.intrinsics
+/// must be resolved (CameraModel::from_config); detector.fx_px should be the camera's.
+struct PipelineConfig {
+  geometry::CameraConfig camera;
+  geometry::MountConfig mount;
+  target::TargetSpec target;
+  geometry::SurveyConfig survey;
+  detector::DetectorParams detector;
+  TelemetryConfig telemetry;
+  HeightConfig height;
+  SmoothingConfig smoothing;
+  UncertaintyConfig uncertainty;
+};
 
 /// Wall-clock cost of each stage of one frame, milliseconds.
 struct FrameTimings {
@@ -75,22 +90,25 @@ class Pipeline {
  public:
   /// Throws std::invalid_argument when the configuration cannot be used (e.g. a
   /// detector parameter the detector rejects).
-  explicit Pipeline(const config::Config& cfg);
+  explicit Pipeline(const PipelineConfig& cfg);
 
   /// False when the sample is implausible and was dropped (TelemetryBuffer::push).
   bool push(const AttitudeSample& sample) { return telemetry_.push(sample); }
   bool push(const HeightSample& sample) { return telemetry_.push(sample); }
 
-  /// grey: CV_8UC1 frame of the configured size; t_ns: its exposure midpoint. Frames in
-  /// time order. The reference stays valid until the next call.
+  /// grey: CV_8UC1 frame of the configured size (check accepts() where frames enter);
+  /// t_ns: its exposure midpoint. Frames in time order. Never throws: every problem of a
+  /// frame (wrong size, no target, telemetry missing, …) is an invalid Fix with its
+  /// FixStatus. The reference stays valid until the next call.
   const FrameResult& process(const cv::Mat& grey, std::int64_t t_ns);
+  bool accepts(const cv::Mat& grey) const noexcept { return detector_.accepts(grey); }
 
   /// Forget the lock, the smoother and the telemetry.
   void reset();
 
   const TelemetryBuffer& telemetry() const noexcept { return telemetry_; }
   const geometry::CameraModel& camera() const noexcept { return camera_; }
-  const config::Config& config() const noexcept { return cfg_; }
+  const PipelineConfig& config() const noexcept { return cfg_; }
 
  private:
   void measure(const detector::Detection& det, const AttitudeAt& att, const HeightAt& baro);
@@ -106,7 +124,7 @@ class Pipeline {
   /// The raw measurement's σ, when a frame needs it after all (see measure()).
   void finish_raw_sigma(const detector::Detection& det);
 
-  config::Config cfg_;
+  PipelineConfig cfg_;
   geometry::CameraModel camera_;
   geometry::Mount mount_;
   geometry::LocalFrame frame_;
@@ -139,9 +157,10 @@ class Pipeline {
 };
 
 /// Smoother, filter and telemetry parameters from the configuration (units converted).
-SmootherParams smoother_params(const config::Config& cfg);
-HeadingFilterParams heading_filter_params(const config::Config& cfg);
-HeightFilterParams height_filter_params(const config::Config& cfg);
-TelemetryParams telemetry_params(const config::Config& cfg);
+SmootherParams smoother_params(const SmoothingConfig& smoothing);
+HeadingFilterParams heading_filter_params(const SmoothingConfig& smoothing);
+HeightFilterParams height_filter_params(const SmoothingConfig& smoothing, const HeightConfig& height,
+                                        const UncertaintyConfig& uncertainty);
+TelemetryParams telemetry_params(const TelemetryConfig& telemetry, const HeightConfig& height);
 
 }  // namespace tvp::pipeline

@@ -13,10 +13,10 @@
 
 #include <Eigen/Core>
 
-#include "tvp/config/config.hpp"
 #include "tvp/core/telemetry.hpp"
 #include "tvp/geometry/attitude.hpp"
 #include "tvp/pipeline/evaluation.hpp"
+#include "tvp/pipeline/pipeline.hpp"
 
 namespace tvp::pipeline {
 
@@ -33,7 +33,7 @@ struct TelemetryFloor {
   std::vector<HeightBand> bands;  ///< horizontal_m only, same bands as evaluate()
 };
 
-TelemetryFloor telemetry_floor(const config::Config& cfg, const std::vector<AttitudeSample>& attitude,
+TelemetryFloor telemetry_floor(const PipelineConfig& cfg, const std::vector<AttitudeSample>& attitude,
                                const std::vector<HeightSample>& height, const std::vector<TruthPose>& truth,
                                const std::vector<double>& band_edges_m = {0.0, 5.0, 40.0, 150.0});
 

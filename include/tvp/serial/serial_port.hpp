@@ -9,7 +9,13 @@
 #include <string>
 #include <sys/types.h>
 
+#include "tvp/core/params.hpp"
+
 namespace tvp::serial {
+
+/// Range of the baud key: the kernel's standard rates lie within it.
+inline constexpr int kMinBaud = 50;
+inline constexpr int kMaxBaud = 4'000'000;
 
 /// `[outputs.<name>]` serial settings.
 struct SerialConfig {
@@ -20,6 +26,15 @@ struct SerialConfig {
 
 /// True if the kernel has a termios constant for this rate.
 bool baud_supported(int baud) noexcept;
+
+/// The keys of a serial line in its `[outputs.<name>]` table (tvp/core/params.hpp). The
+/// rate must also be one the kernel has (baud_supported), checked by the table's owner.
+template <class V>
+void visit_params(V& v, SerialConfig& c) {
+  v.text("device", c.device);
+  v.integer("baud", c.baud, IntRange{kMinBaud, kMaxBaud});
+  v.boolean("rtscts", c.rtscts);
+}
 /// Throws std::invalid_argument naming the key (outputs.<section>.device/baud).
 void validate(const SerialConfig& config, const std::string& section);
 
