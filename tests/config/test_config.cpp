@@ -231,7 +231,7 @@ TEST(Config, OutOfRangeValue) {
 
 TEST(Config, UnknownKeyIsAnError) {
   const std::string e = error_of("[smoothing]\nstep_h_m = 0.3\nstep_hm = 0.3\n");
-  EXPECT_EQ(e.rfind("t.toml:3: [smoothing] step_hm: unknown key (known keys: step_h_m, ", 0), 0u) << e;
+  EXPECT_EQ(e.rfind("t.toml:3: [smoothing] step_hm: unknown key (known keys: mode, step_h_m, ", 0), 0u) << e;
 }
 
 TEST(Config, UnknownSectionIsAnError) {
@@ -247,6 +247,28 @@ TEST(Config, SyntaxErrorNamesTheLine) {
 TEST(Config, StringChoicesAreChecked) {
   EXPECT_EQ(error_of("[telemetry]\nyaw_source = \"compass\"\n"),
             "t.toml:2: [telemetry] yaw_source: expected one of \"vision\" \"telemetry\", got \"compass\"");
+}
+
+TEST(Config, SmoothingAndHeightModesAndFilterKeys) {
+  // Issue 10: the filters' keys in physical units; the paper's per-frame step and 40-m rule
+  // stay selectable for comparison.
+  const Config d = load_string("", "t.toml", "");
+  EXPECT_EQ(d.smoothing.mode, pipeline::SmoothingMode::predict);
+  EXPECT_EQ(d.height.mode, pipeline::HeightMode::fused);
+  const Config c = load_string(
+      "[smoothing]\nmode = \"paper_step\"\nmax_yaw_correction_deg_s = 20\nvelocity_change_v_m_s = 2\n"
+      "[height]\nmode = \"vision_below\"\nbaro_bias_time_s = 60\n",
+      "t.toml", "");
+  EXPECT_EQ(c.smoothing.mode, pipeline::SmoothingMode::paper_step);
+  EXPECT_DOUBLE_EQ(c.smoothing.max_yaw_correction_deg_s, 20.0);
+  EXPECT_DOUBLE_EQ(c.smoothing.velocity_change_v_m_s, 2.0);
+  EXPECT_EQ(c.height.mode, pipeline::HeightMode::vision_below);
+  EXPECT_DOUBLE_EQ(c.height.baro_bias_time_s, 60.0);
+  EXPECT_EQ(error_of("[smoothing]\nmode = \"kalman\"\n"),
+            "t.toml:2: [smoothing] mode: expected one of \"predict\" \"paper_step\", got \"kalman\"");
+  EXPECT_EQ(error_of("[height]\nbaro_white_fraction = 0\n").rfind("t.toml:2: [height] baro_white_fraction: ", 0), 0u);
+  EXPECT_EQ(error_of("[smoothing]\nmax_correction_h_m_s = 0\n").rfind("t.toml:2: [smoothing] max_correction_h_m_s: ", 0),
+            0u);
 }
 
 TEST(Config, DetectorKeysMapOntoDetectorParams) {

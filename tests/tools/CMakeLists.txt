@@ -26,6 +26,17 @@ target_compile_definitions(test_tvp_replay_e2e PRIVATE
   TVP_E2E_DIR="${CMAKE_CURRENT_BINARY_DIR}/flights")
 add_dependencies(test_tvp_replay_e2e tvp-sim tvp-replay)
 
+# Issue 10: smoothing with prediction, heading filter, fused height (same helpers, e2e_cli.hpp).
+tvp_add_test(test_tvp_replay_smoothing_e2e
+  SOURCES test_tvp_replay_smoothing_e2e.cpp
+  DEPS nlohmann_json::nlohmann_json
+  LABELS e2e)
+target_compile_definitions(test_tvp_replay_smoothing_e2e PRIVATE
+  TVP_SIM_EXE="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-sim>"
+  TVP_REPLAY_EXE="${TVP_RUN_PREFIX}$<TARGET_FILE:tvp-replay>"
+  TVP_E2E_DIR="${CMAKE_CURRENT_BINARY_DIR}/flights")
+add_dependencies(test_tvp_replay_smoothing_e2e tvp-sim tvp-replay)
+
 # The tools never destroy or truncate a user's data: bad input, full disks, signals.
 # Label host: it forks and execs the tools directly (signals need their pid), which
 # qemu-user cannot follow into an aarch64 binary.
