@@ -11,7 +11,10 @@
 //   D  dusk: dim frames (target white 30–250 DN, black ~3 DN, dark ground), read noise up
 //      to 5 DN, JPEG quality 75–95, and a pole's shadow 0.1–0.3 m wide crossing the whole
 //      image and the target; sizes 20–200 px, full-frame search; availability per white
-//      level (bar >= 95 %) and, on the same scenes without the target, false detections (bar 0).
+//      level (bar >= 95 %) and, on the same scenes without the target, false detections (bar 0);
+//   E  border hand-off: hovers at 6–15 m drifting so the big target leaves the image at
+//      2–12 px per frame, tracking; every frame in which one of the two targets is entirely
+//      in view at >= 12 px must find it (the small one once the big one is cut).
 // With --check the exit status is 1 when a bar is missed. CTest runs a small variant.
 //
 //   eval_detector --frames 2000 --no-target-frames 2000 --landing-frames 600 --check
@@ -121,7 +124,8 @@ struct Bin {
 
 int main(int argc, char** argv) {
   CLI::App app{"Detector evaluation on tvp::sim frames"};
-  int frames = 200, no_target_frames = 100, landing_frames = 200, dusk_frames = 0, width = 1920, height = 1080;
+  int frames = 200, no_target_frames = 100, landing_frames = 200, dusk_frames = 0, border_runs = 0, width = 1920,
+      height = 1080;
   double dusk_white = 0, dusk_size = 0, dusk_noise = 0, dusk_darkness = 0.6;
   int dusk_quality = 0;
   double min_size = 10, max_size = 600, noise_dn = 3, max_blur = 3, tilt_deg = 20;
@@ -133,6 +137,7 @@ int main(int argc, char** argv) {
   app.add_option("--landing-frames", landing_frames, "Part C frames")->capture_default_str();
   app.add_option("--dusk-frames", dusk_frames, "Part D frames (each also rendered without the target)")
       ->capture_default_str();
+  app.add_option("--border-runs", border_runs, "Part E drifts out of the view")->capture_default_str();
   app.add_option("--dusk-white-dn", dusk_white, "Part D: fixed white level, DN (0 = 30-250 log-uniform)");
   app.add_option("--dusk-size-px", dusk_size, "Part D: fixed big-target size, px (0 = 20-200 log-uniform)");
   app.add_option("--dusk-noise-dn", dusk_noise, "Part D: fixed read noise, DN (0 = 1-5 uniform)");
@@ -445,6 +450,71 @@ int main(int argc, char** argv) {
     std::printf("; centre error median %.3f px; target-free: %d detections in %d frames (bar 0)\n",
                 quantile(c_err, 0.5), false_det, n_free);
     pass = pass && avail_ok && false_det == 0;
+  }
+
+  // ---------------- Part E ----------------
+  if (border_runs > 0) {
+    int need = 0, found_ok = 0, missed_cut = 0;
+    for (int run = 0; run < border_runs; ++run) {
+      const double h = 6.0 + 9.0 * U(rng);
+      const double heading = 2 * kPi * U(rng);
+      const double speed_px = 2.0 + 10.0 * U(rng);  // image motion per frame
+      const double dir = 2 * kPi * U(rng);
+      sim::SceneOptions so;
+      so.seed = seed + 301 + static_cast<std::uint64_t>(run);
+      sim::Renderer r(cam, mount, sim::make_default_scene(spec, heading, so), ro);
+      DetectorParams p;
+      p.fx_px = fx;
+      Detector det(spec, p, width, height);
+      sim::Pose pose;
+      pose.attitude = {0.0, 0.0, 2 * kPi * U(rng)};
+      const double m_per_px = h / fx;
+      // Start with the target near the image centre; move the UAV so the target drifts out.
+      Eigen::Vector3d ned(0.0, 0.0, -h);
+      int misses_this_run = 0;
+      for (int i = 0; i < 400; ++i) {
+        pose.uav_from_target_ned_m = ned;
+        const Truth tb = truth_for(cam, mount, pose, heading, spec.big_size_m);
+        const Truth ts = truth_for(cam, mount, pose, heading, spec.small_size_m);
+        if (!(ts.ok && ts.fully_inside) && !(tb.ok && tb.fully_inside) && i > 0) break;  // both gone
+        sim::FrameParams fp;
+        fp.pose = pose;
+        fp.noise_seed = seed * 977 + static_cast<std::uint64_t>(run * 1000 + i);
+        r.render(fp, img);
+        const auto& d = det.detect(img, h);
+        const bool big_in = tb.ok && tb.fully_inside && tb.size_px >= 12;
+        const bool small_in = ts.ok && ts.fully_inside && ts.size_px >= 12;
+        if (big_in || small_in) {
+          ++need;
+          const Truth& want = d.target == TargetKind::small ? ts : tb;
+          const bool ok = d.found && want.ok && (d.centre_px - want.centre_px).norm() < std::max(3.0, 0.1 * want.size_px) &&
+                          (d.target == TargetKind::small || big_in);
+          found_ok += ok;
+          if (!ok) {
+            ++misses_this_run;
+            if (!big_in) ++missed_cut;
+            if (verbose) {
+              std::printf("  border miss run %d frame %d h %.1f speed %.1f: big in %d small in %d (%.0f px) found %d kind %d mode %d\n",
+                          run, i, h, speed_px, big_in, small_in, ts.size_px, d.found, static_cast<int>(d.target),
+                          static_cast<int>(d.mode));
+            }
+          }
+        }
+        // Image motion of speed_px per frame in direction dir (camera x right ≈ east at yaw 0).
+        const double yaw = pose.attitude.yaw_rad;
+        const Eigen::Vector2d img_dir(std::cos(dir), std::sin(dir));
+        const Eigen::Vector2d body(-img_dir.y(), -img_dir.x());
+        const Eigen::Vector2d ne(std::cos(yaw) * body.x() - std::sin(yaw) * body.y(),
+                                 std::sin(yaw) * body.x() + std::cos(yaw) * body.y());
+        ned.x() += ne.x() * speed_px * m_per_px;
+        ned.y() += ne.y() * speed_px * m_per_px;
+      }
+      (void)misses_this_run;
+    }
+    std::printf("E border hand-off, %d drifts at 6-15 m: %d/%d frames with a target entirely in view found"
+                " (%d misses while the big one was cut; bar: all)\n",
+                border_runs, found_ok, need, missed_cut);
+    pass = pass && found_ok == need;
   }
   std::printf("%s\n", pass ? "ALL BARS MET" : "SOME BARS MISSED");
   return (check && !pass) ? 1 : 0;
