@@ -1,4 +1,5 @@
-# Hardware edge: termios serial port and the non-blocking writer thread.
+# Hardware edge: the termios serial port, one line as a non-blocking state machine driven by
+# a poll loop (SerialLink), and that line on its own thread for tools (SerialWriter).
 tvp_add_library(serial
-  SOURCES serial_port.cpp serial_writer.cpp
+  SOURCES serial_port.cpp serial_link.cpp serial_writer.cpp
   PUBLIC_DEPS Threads::Threads)

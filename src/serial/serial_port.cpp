@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <fcntl.h>
+#include <linux/serial.h>
 #include <stdexcept>
 #include <sys/file.h>
 #include <sys/ioctl.h>
@@ -36,9 +37,35 @@ bool find_baud(int baud, speed_t& out) noexcept {
   return false;
 }
 
+// Callers read errno into a local first: the order in which a call's arguments are
+// evaluated is unspecified, and building the strings may call functions that set errno.
 [[noreturn]] void fail(int err, const std::string& device, const std::string& step, const std::string& hint) {
   throw std::system_error(err, std::generic_category(),
                           "serial port " + device + ": " + step + " failed" + (hint.empty() ? "" : " (" + hint + ")"));
+}
+
+// Closes a tty without waiting for unsent output. close() of a serial tty waits up to the
+// driver's closing_wait (30 s by default) for its output buffer to drain; with RTS/CTS and
+// CTS held low nothing ever drains, so a plain close() would stall its thread for 30 s.
+// Unsent bytes are stale fixes anyway: drop them (TCOFLUSH), switch flow control off so the
+// UART's FIFO can empty, and ask the driver not to wait at all (closing_wait NONE; changing
+// it needs CAP_SYS_ADMIN on UART drivers and does not exist on ptys or USB adapters, so it is
+// best effort — the flush alone leaves nothing to wait for). Errors are ignored: the
+// descriptor is closed in any case.
+void close_without_drain(int fd) noexcept {
+  ::tcflush(fd, TCOFLUSH);
+  termios tio{};
+  if (::tcgetattr(fd, &tio) == 0 && (tio.c_cflag & CRTSCTS) != 0) {
+    tio.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS);
+    ::tcsetattr(fd, TCSANOW, &tio);
+  }
+  serial_struct ss{};
+  if (::ioctl(fd, TIOCGSERIAL, &ss) == 0 && ss.closing_wait != ASYNC_CLOSING_WAIT_NONE) {
+    ss.closing_wait = ASYNC_CLOSING_WAIT_NONE;
+    ::ioctl(fd, TIOCSSERIAL, &ss);
+  }
+  ::tcflush(fd, TCOFLUSH);  // anything queued meanwhile
+  ::close(fd);
 }
 
 }  // namespace
@@ -65,12 +92,19 @@ SerialPort::SerialPort(const SerialConfig& config) : device_(config.device) {
          err == EACCES ? "add the user to group dialout" : err == ENOENT ? "device not present: check cable/adapter" : "");
   }
   try {
-    if (::ioctl(fd_, TIOCEXCL) != 0) fail(errno, device_, "TIOCEXCL", "");
+    if (::ioctl(fd_, TIOCEXCL) != 0) {
+      const int err = errno;
+      fail(err, device_, "TIOCEXCL", "");
+    }
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      fail(errno, device_, "lock", errno == EWOULDBLOCK ? "another process holds the port (gpsd, ModemManager?)" : "");
+      const int err = errno;
+      fail(err, device_, "lock", err == EWOULDBLOCK ? "another process holds the port (gpsd, ModemManager?)" : "");
     }
     termios tio{};
-    if (::tcgetattr(fd_, &tio) != 0) fail(errno, device_, "tcgetattr", "not a tty?");
+    if (::tcgetattr(fd_, &tio) != 0) {
+      const int err = errno;
+      fail(err, device_, "tcgetattr", "not a tty?");
+    }
     ::cfmakeraw(&tio);
     tio.c_cflag &= ~static_cast<tcflag_t>(CSIZE | PARENB | CSTOPB | CRTSCTS);
     tio.c_cflag |= CS8 | CLOCAL | CREAD;
@@ -78,8 +112,14 @@ SerialPort::SerialPort(const SerialConfig& config) : device_(config.device) {
     tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
     tio.c_cc[VMIN] = 0;
     tio.c_cc[VTIME] = 0;
-    if (::cfsetispeed(&tio, speed) != 0 || ::cfsetospeed(&tio, speed) != 0) fail(errno, device_, "cfsetspeed", "");
-    if (::tcsetattr(fd_, TCSANOW, &tio) != 0) fail(errno, device_, "tcsetattr", "");
+    if (::cfsetispeed(&tio, speed) != 0 || ::cfsetospeed(&tio, speed) != 0) {
+      const int err = errno;
+      fail(err, device_, "cfsetspeed", "");
+    }
+    if (::tcsetattr(fd_, TCSANOW, &tio) != 0) {
+      const int err = errno;
+      fail(err, device_, "tcsetattr", "");
+    }
     ::tcflush(fd_, TCIOFLUSH);
   } catch (...) {
     ::close(fd_);
@@ -88,8 +128,10 @@ SerialPort::SerialPort(const SerialConfig& config) : device_(config.device) {
   }
 }
 
-SerialPort::~SerialPort() {
-  if (fd_ >= 0) ::close(fd_);
+SerialPort::~SerialPort() { close(); }
+
+void SerialPort::close() noexcept {
+  if (fd_ >= 0) close_without_drain(std::exchange(fd_, -1));
 }
 
 SerialPort::SerialPort(SerialPort&& other) noexcept
@@ -97,7 +139,7 @@ SerialPort::SerialPort(SerialPort&& other) noexcept
 
 SerialPort& SerialPort::operator=(SerialPort&& other) noexcept {
   if (this != &other) {
-    if (fd_ >= 0) ::close(fd_);
+    close();
     fd_ = std::exchange(other.fd_, -1);
     device_ = std::move(other.device_);
   }
@@ -117,7 +159,7 @@ ssize_t SerialPort::write_some(std::span<const std::uint8_t> data) noexcept {
 ssize_t SerialPort::read_some(std::span<std::uint8_t> buffer) noexcept {
   for (;;) {
     const ssize_t n = ::read(fd_, buffer.data(), buffer.size());
-    if (n >= 0) return n;  // raw mode with VMIN = VTIME = 0: 0 means "nothing there"
+    if (n >= 0) return n;  // raw mode with VMIN = VTIME = 0: 0 means "nothing there", not a hang-up
     if (errno == EINTR) continue;
     if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
     return -errno;

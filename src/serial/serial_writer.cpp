@@ -4,14 +4,13 @@
 #include <cerrno>
 #include <cstring>
 #include <ctime>
-#include <iostream>
-#include <memory>
-#include <optional>
 #include <poll.h>
 #include <string>
 #include <sys/eventfd.h>
 #include <system_error>
 #include <unistd.h>
+
+#include "tvp/serial/poll_backoff.hpp"
 
 namespace tvp::serial {
 
@@ -25,199 +24,147 @@ std::int64_t mono_ns() noexcept {
 
 // Idle poll timeout: nothing needs doing without an event, but a bounded wait keeps
 // shutdown and hang-up detection prompt even if a wake-up were lost.
-constexpr int kPollTimeoutMs = 200;
-constexpr std::size_t kReadChunk = 512;
+constexpr std::int64_t kPollTimeoutMs = 200;
+constexpr std::int64_t kNsPerMs = 1'000'000;
+
+SerialLinkConfig link_config(const SerialWriterConfig& c) {
+  SerialLinkConfig l;
+  l.port = c.port;
+  l.queue_messages = c.queue_messages;
+  l.max_message_bytes = c.max_message_bytes;
+  l.rx_buffer_bytes = c.rx_buffer_bytes;
+  l.reopen_initial = c.reopen_initial;
+  l.reopen_max = c.reopen_max;
+  return l;
+}
+
+int make_eventfd() {
+  const int fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    throw std::system_error(err, std::generic_category(), "serial writer: eventfd");
+  }
+  return fd;
+}
 
 }  // namespace
 
-SerialWriter::SerialWriter(SerialWriterConfig config, ReadHandler on_read, LogHandler log)
-    : config_(std::move(config)), on_read_(std::move(on_read)), log_(std::move(log)) {
-  if (config_.queue_messages == 0) throw std::invalid_argument("serial writer: queue_messages must be ≥ 1");
-  if (config_.max_message_bytes == 0) throw std::invalid_argument("serial writer: max_message_bytes must be ≥ 1");
-  if (!log_) log_ = [](std::string_view line) { std::cerr << line << '\n'; };
-  slots_.resize(config_.queue_messages * config_.max_message_bytes);
-  lengths_.resize(config_.queue_messages);
-  current_.resize(config_.max_message_bytes);
-  read_buf_.resize(kReadChunk);
-  wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (wake_fd_ < 0) throw std::system_error(errno, std::generic_category(), "serial writer: eventfd");
-  thread_ = std::thread([this] { run(); });
+SerialWriter::SerialWriter(SerialWriterConfig config)
+    : config_(std::move(config)), link_(link_config(config_)), wake_fd_(make_eventfd()) {
+  if (config_.max_log_lines == 0) config_.max_log_lines = 1;
+  thread_ = std::thread([this] { run(); });  // throws std::system_error; wake_fd_ closes itself then
 }
 
 SerialWriter::~SerialWriter() {
   stop_ = true;
   wake();
   if (thread_.joinable()) thread_.join();
-  ::close(wake_fd_);
 }
 
 void SerialWriter::wake() noexcept {
   const std::uint64_t one = 1;
-  [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);
+  [[maybe_unused]] const ssize_t n = ::write(wake_fd_.get(), &one, sizeof one);
+}
+
+void SerialWriter::add_log(std::string line) {
+  if (log_.size() >= config_.max_log_lines) {
+    log_.pop_front();
+    ++log_dropped_;
+  }
+  log_.push_back(std::move(line));
+}
+
+void SerialWriter::collect_events() {
+  LinkEvent e;
+  while (link_.next_event(e)) add_log(std::move(e.text));
+  SentMessage s;
+  while (link_.next_sent(s)) {
+  }
 }
 
 bool SerialWriter::push(std::span<const std::uint8_t> message) {
+  bool ok = false;
   {
     std::lock_guard lock(mutex_);
-    if (message.size() > config_.max_message_bytes) {
-      ++stats_.messages_too_big;
-      return false;
-    }
-    if (!stats_.connected) {
-      ++stats_.messages_discarded;
-      return false;
-    }
-    if (count_ == config_.queue_messages) {  // line too slow: drop the oldest
-      head_ = (head_ + 1) % config_.queue_messages;
-      --count_;
-      ++stats_.messages_dropped;
-    }
-    const std::size_t slot = (head_ + count_) % config_.queue_messages;
-    std::copy(message.begin(), message.end(), slots_.begin() + static_cast<std::ptrdiff_t>(slot * config_.max_message_bytes));
-    lengths_[slot] = message.size();
-    ++count_;
+    ok = link_.send(message, 0, mono_ns());  // non-blocking write of what the line takes now
+    collect_events();
+    if (link_.idle()) idle_cv_.notify_all();
   }
-  wake();
-  return true;
+  wake();  // the I/O thread polls for POLLOUT if anything is left
+  return ok;
+}
+
+std::size_t SerialWriter::read(std::span<std::uint8_t> out, std::int64_t& rx_ns) {
+  std::lock_guard lock(mutex_);
+  return link_.read(out, rx_ns);
+}
+
+std::vector<std::string> SerialWriter::take_log() {
+  std::lock_guard lock(mutex_);
+  std::vector<std::string> out(std::make_move_iterator(log_.begin()), std::make_move_iterator(log_.end()));
+  log_.clear();
+  return out;
 }
 
 SerialWriterStats SerialWriter::stats() const {
   std::lock_guard lock(mutex_);
-  return stats_;
+  SerialWriterStats s;
+  static_cast<SerialLinkStats&>(s) = link_.stats();
+  s.poll_failures = poll_failures_;
+  s.log_lines_dropped = log_dropped_;
+  return s;
 }
 
 bool SerialWriter::flush(std::chrono::milliseconds timeout) {
   std::unique_lock lock(mutex_);
-  return idle_cv_.wait_for(lock, timeout, [this] { return count_ == 0 && !writing_; });
-}
-
-void SerialWriter::close_port(int err) {
-  const std::string device = config_.port.device;
-  port_.reset();
-  current_len_ = current_off_ = 0;
-  {
-    std::lock_guard lock(mutex_);
-    stats_.messages_discarded += count_ + (writing_ ? 1 : 0);
-    count_ = 0;
-    writing_ = false;
-    stats_.connected = false;
-    ++stats_.failures;
-  }
-  idle_cv_.notify_all();
-  log_("serial " + device + ": lost (" + std::strerror(err) + "); reopening with backoff");
+  return idle_cv_.wait_for(lock, timeout, [this] { return link_.idle(); });
 }
 
 void SerialWriter::run() {
-  auto backoff = config_.reopen_initial;
-  bool open_failure_logged = false;
-  std::uint64_t attempts = 0;
+  PollBackoff backoff;
   while (!stop_) {
-    if (port_ == nullptr) {
-      ++attempts;
-      try {
-        port_ = std::make_unique<SerialPort>(config_.port);
-      } catch (const std::exception& e) {
-        if (!open_failure_logged) {
-          log_(std::string(e.what()) + "; retrying with backoff up to " + std::to_string(config_.reopen_max.count()) + " ms");
-          open_failure_logged = true;
-        }
-        pollfd pfd{wake_fd_, POLLIN, 0};
-        ::poll(&pfd, 1, static_cast<int>(backoff.count()));
-        std::uint64_t v = 0;
-        [[maybe_unused]] const ssize_t n = ::read(wake_fd_, &v, sizeof v);
-        backoff = std::min(backoff * 2, config_.reopen_max);
-        continue;
-      }
-      bool reconnect = false;
+    pollfd fds[2] = {{wake_fd_.get(), POLLIN, 0}, {-1, 0, 0}};
+    std::int64_t timeout_ms = kPollTimeoutMs;
+    {
+      std::lock_guard lock(mutex_);
+      const std::int64_t now = mono_ns();
+      link_.service(now);
+      collect_events();
+      fds[1].fd = link_.fd();
+      fds[1].events = link_.events();
+      if (link_.fd() < 0) timeout_ms = std::clamp<std::int64_t>((link_.retry_at_ns() - now) / kNsPerMs + 1, 0, kPollTimeoutMs);
+    }
+    const int pr = ::poll(fds, fds[1].fd >= 0 ? 2 : 1, static_cast<int>(timeout_ms));
+    if (pr < 0) {
+      const int err = errno;
+      if (err == EINTR) continue;
+      const auto wait = backoff.failed();
       {
         std::lock_guard lock(mutex_);
-        stats_.connected = true;
-        ++stats_.opens;
-        reconnect = stats_.opens > 1;
+        ++poll_failures_;
+        if (backoff.first_of_event())
+          add_log(std::string("serial ") + config_.port.device + ": poll failed (" + std::strerror(err) +
+                  "); retrying with backoff up to " + std::to_string(PollBackoff::kMax.count()) + " ms");
       }
-      // the log handler runs without our lock held (it may call stats())
-      if (reconnect || open_failure_logged)
-        log_("serial " + config_.port.device + ": open after " + std::to_string(attempts) + " attempt(s)");
-      backoff = config_.reopen_initial;
-      open_failure_logged = false;
-      attempts = 0;
-    }
-
-    if (current_len_ == 0) {  // take the next message
-      std::lock_guard lock(mutex_);
-      if (count_ > 0) {
-        const std::size_t slot = head_;
-        current_len_ = lengths_[slot];
-        std::copy_n(slots_.begin() + static_cast<std::ptrdiff_t>(slot * config_.max_message_bytes), current_len_, current_.begin());
-        current_off_ = 0;
-        head_ = (head_ + 1) % config_.queue_messages;
-        --count_;
-        writing_ = true;
-      }
-    }
-
-    pollfd fds[2] = {{wake_fd_, POLLIN, 0}, {port_->fd(), static_cast<short>(POLLIN | (current_len_ > 0 ? POLLOUT : 0)), 0}};
-    const int pr = ::poll(fds, 2, kPollTimeoutMs);
-    if (pr < 0) {
-      if (errno == EINTR) continue;
-      log_(std::string("serial writer: poll: ") + std::strerror(errno));
+      const timespec ts{0, static_cast<long>(wait.count() * kNsPerMs)};
+      ::nanosleep(&ts, nullptr);
       continue;
+    }
+    if (const std::uint64_t failures = backoff.succeeded(); failures > 0) {
+      std::lock_guard lock(mutex_);
+      add_log("serial " + config_.port.device + ": poll works again after " + std::to_string(failures) + " failure(s)");
     }
     if (fds[0].revents & POLLIN) {
       std::uint64_t v = 0;
-      [[maybe_unused]] const ssize_t n = ::read(wake_fd_, &v, sizeof v);
+      [[maybe_unused]] const ssize_t n = ::read(wake_fd_.get(), &v, sizeof v);
     }
-    const short rev = fds[1].revents;
-    if (rev & POLLNVAL) {
-      close_port(EBADF);
-      continue;
-    }
-    if (rev & (POLLIN | POLLHUP | POLLERR)) {
-      int err = 0;
-      for (bool first = true;; first = false) {
-        const ssize_t n = port_->read_some(read_buf_);
-        if (n < 0) {
-          err = static_cast<int>(-n);
-          break;
-        }
-        if (n == 0) {
-          if (first && (rev & POLLIN)) err = EIO;  // readable but empty: end of file, the line hung up
-          break;
-        }
-        {
-          std::lock_guard lock(mutex_);
-          stats_.bytes_read += static_cast<std::uint64_t>(n);
-        }
-        if (on_read_) on_read_(std::span<const std::uint8_t>(read_buf_.data(), static_cast<std::size_t>(n)), mono_ns());
-      }
-      if (err != 0 || (rev & (POLLHUP | POLLERR))) {
-        close_port(err != 0 ? err : EIO);
-        continue;
-      }
-    }
-    if ((rev & POLLOUT) && current_len_ > 0) {
-      const ssize_t n = port_->write_some(std::span<const std::uint8_t>(current_.data() + current_off_, current_len_ - current_off_));
-      if (n < 0) {
-        close_port(static_cast<int>(-n));
-        continue;
-      }
-      current_off_ += static_cast<std::size_t>(n);
-      if (current_off_ == current_len_) {
-        current_len_ = current_off_ = 0;
-        {
-          std::lock_guard lock(mutex_);
-          stats_.bytes_written += static_cast<std::uint64_t>(n);
-          ++stats_.messages_sent;
-          writing_ = false;
-        }
-        idle_cv_.notify_all();
-      } else {
-        std::lock_guard lock(mutex_);
-        stats_.bytes_written += static_cast<std::uint64_t>(n);
-      }
-    }
+    std::lock_guard lock(mutex_);
+    if (fds[1].fd >= 0 && fds[1].fd == link_.fd()) link_.on_poll(fds[1].revents, mono_ns());
+    collect_events();
+    if (link_.idle()) idle_cv_.notify_all();
   }
-  port_.reset();
+  std::lock_guard lock(mutex_);
+  link_.close();
 }
 
 }  // namespace tvp::serial

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <iostream>
+#include <array>
 #include <mutex>
 #include <numbers>
 #include <string>
@@ -97,23 +98,21 @@ int main(int argc, char** argv) {
   tvp::link::MavlinkEncoder enc_px4(px4_cfg);
   tvp::link::MavlinkReader reader(cfg);
 
-  std::mutex out_mutex, reader_mutex;
+  std::mutex out_mutex;
   Printer printer;
   printer.out_mutex = &out_mutex;
   tvp::serial::SerialWriterConfig wcfg;
   wcfg.port = tvp::serial::SerialConfig{device, 115200, false};
   wcfg.queue_messages = 64;
   wcfg.max_message_bytes = tvp::link::kMavlinkMaxFrameBytes;
-  std::vector<std::int64_t> requests;
-  tvp::serial::SerialWriter writer(
-      wcfg,
-      [&](std::span<const std::uint8_t> bytes, std::int64_t rx_ns) {
-        std::lock_guard lock(reader_mutex);
-        reader.feed(bytes, rx_ns, printer);
-        requests.insert(requests.end(), printer.pending_requests.begin(), printer.pending_requests.end());
-        printer.pending_requests.clear();
-      },
-      [](std::string_view l) { std::cerr << l << '\n'; });
+  tvp::serial::SerialWriter writer(wcfg);
+  // Bytes are stamped by the writer's I/O thread when it read them; the parser runs here.
+  std::array<std::uint8_t, 1024> rx{};
+  auto receive = [&] {
+    std::int64_t rx_ns = 0;
+    for (std::size_t n; (n = writer.read(rx, rx_ns)) > 0;) reader.feed({rx.data(), n}, rx_ns, printer);
+    for (const std::string& l : writer.take_log()) std::cerr << l << '\n';
+  };
   for (int i = 0; i < 300 && !writer.stats().connected; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   if (!writer.stats().connected) return 3;
 
@@ -130,11 +129,9 @@ int main(int argc, char** argv) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   int tick = 0;
   while (std::chrono::steady_clock::now() < end) {
+    receive();
     std::vector<std::int64_t> todo;
-    {
-      std::lock_guard lock(reader_mutex);
-      todo.swap(requests);
-    }
+    todo.swap(printer.pending_requests);
     for (std::int64_t ts1 : todo) send(enc.timesync_reply(ts1, mono_ns(), buf));
     if (tick % 5 == 0) send(enc.timesync_request(mono_ns(), buf));  // 20 Hz
     if (tick % 20 == 0) {
@@ -155,7 +152,7 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   writer.flush(std::chrono::milliseconds(500));
-  std::lock_guard lock(reader_mutex);
+  receive();
   const auto& sync = reader.time_sync();
   const auto& st = reader.stats();
   char b[512];

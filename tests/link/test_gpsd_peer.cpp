@@ -112,7 +112,7 @@ TEST(GpsdPeer, ReportsOurPositionAltitudeTrackHeadingAndNoFix) {
 
   tvp::serial::SerialWriterConfig wcfg;
   wcfg.port = tvp::serial::SerialConfig{ours.string(), 115200, false};
-  tvp::serial::SerialWriter writer(wcfg, {}, [](std::string_view l) { std::cerr << l << '\n'; });
+  tvp::serial::SerialWriter writer(wcfg);
   for (int i = 0; i < 200 && !writer.stats().connected; ++i) std::this_thread::sleep_for(10ms);
   ASSERT_TRUE(writer.stats().connected);
 

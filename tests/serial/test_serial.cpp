@@ -1,16 +1,23 @@
 // Serial edge against pseudo-terminals (the stand-in for a UART, as in gpsd's tests).
+#include "tvp/serial/serial_link.hpp"
 #include "tvp/serial/serial_port.hpp"
 #include "tvp/serial/serial_writer.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <fcntl.h>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <poll.h>
+#include <pthread.h>
 #include <pty.h>
 #include <string>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
 #include <vector>
@@ -112,21 +119,25 @@ TEST(SerialPort, ErrorsNameTheDeviceAndKey) {
 
 TEST(SerialWriter, DeliversMessagesAndReadsReplies) {
   Pty pty;
-  std::mutex m;
   std::string received;
   SerialWriterConfig cfg;
   cfg.port = SerialConfig{pty.slave_path, 115200, false};
-  SerialWriter w(cfg, [&](std::span<const std::uint8_t> b, std::int64_t t_ns) {
-    EXPECT_GT(t_ns, 0);
-    std::lock_guard lock(m);
-    received.append(reinterpret_cast<const char*>(b.data()), b.size());
-  });
+  SerialWriter w(cfg);
   ASSERT_TRUE(wait_until([&] { return w.stats().connected; }, 2000ms));
   ASSERT_TRUE(w.push(bytes("one\n")));
   ASSERT_TRUE(w.push(bytes("two\n")));
   EXPECT_EQ(pty.read_for(1000ms, 8), "one\ntwo\n");
   ASSERT_EQ(::write(pty.master, "reply", 5), 5);
-  EXPECT_TRUE(wait_until([&] { std::lock_guard lock(m); return received == "reply"; }, 1000ms));
+  EXPECT_TRUE(wait_until([&] {
+    std::uint8_t b[64];
+    std::int64_t t_ns = 0;
+    const std::size_t n = w.read(b, t_ns);
+    if (n > 0) {
+      EXPECT_GT(t_ns, 0);
+      received.append(reinterpret_cast<const char*>(b), n);
+    }
+    return received == "reply";
+  }, 1000ms));
   EXPECT_EQ(w.stats().messages_sent, 2U);
   EXPECT_FALSE(w.push(std::vector<std::uint8_t>(cfg.max_message_bytes + 1)));
   EXPECT_EQ(w.stats().messages_too_big, 1U);
@@ -174,16 +185,11 @@ TEST(SerialWriter, ReconnectsAfterThePortDisappears) {
   auto pty = std::make_unique<Pty>();
   std::filesystem::create_symlink(pty->slave_path, link);
 
-  std::mutex m;
-  std::vector<std::string> log;
   SerialWriterConfig cfg;
   cfg.port = SerialConfig{link.string(), 115200, false};
   cfg.reopen_initial = 10ms;
   cfg.reopen_max = 80ms;
-  SerialWriter w(cfg, {}, [&](std::string_view line) {
-    std::lock_guard lock(m);
-    log.emplace_back(line);
-  });
+  SerialWriter w(cfg);
   ASSERT_TRUE(wait_until([&] { return w.stats().connected; }, 2000ms));
   ASSERT_TRUE(w.push(bytes("before\n")));
   EXPECT_EQ(pty->read_for(1000ms, 7), "before\n");
@@ -208,7 +214,7 @@ TEST(SerialWriter, ReconnectsAfterThePortDisappears) {
   EXPECT_EQ(st.failures, 1U);
   EXPECT_GE(st.messages_discarded, 20U);
   {
-    std::lock_guard lock(m);
+    const std::vector<std::string> log = w.take_log();
     // loss logged once, the failed reopen attempts once, recovery once
     ASSERT_EQ(log.size(), 3U) << (log.empty() ? "" : log[0]);
     EXPECT_NE(log[0].find("lost"), std::string::npos) << log[0];
@@ -216,6 +222,220 @@ TEST(SerialWriter, ReconnectsAfterThePortDisappears) {
     EXPECT_NE(log[2].find("open after"), std::string::npos) << log[2];
   }
   std::filesystem::remove_all(dir);
+}
+
+
+// Runs body in a forked child (process-wide limits must not touch the test runner) and
+// returns its exit code; the child reports what went wrong on stderr.
+template <typename Body>
+int in_child(Body body) {
+  const pid_t pid = ::fork();
+  if (pid == 0) ::_exit(body());
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+int open_fd_count() {
+  int n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator("/proc/self/fd")) ++n;
+  return n;
+}
+
+// A poll() that fails with something other than EINTR must not be retried at once: the old
+// loop spun a core and logged one line per failure. EINVAL is provoked by lowering
+// RLIMIT_NOFILE below the loop's nfds (2: the wake-up eventfd and the port).
+TEST(SerialWriter, FailingPollBacksOffLogsOnceAndRecovers) {
+  const int rc = in_child([]() -> int {
+    Pty pty;
+    SerialWriterConfig cfg;
+    cfg.port = SerialConfig{pty.slave_path, 115200, false};
+    SerialWriter w(cfg);
+    if (!wait_until([&] { return w.stats().connected; }, 2000ms)) return 10;
+    rlimit old{};
+    ::getrlimit(RLIMIT_NOFILE, &old);
+    rlimit low = old;
+    low.rlim_cur = 1;
+    if (::setrlimit(RLIMIT_NOFILE, &low) != 0) return 11;
+    std::this_thread::sleep_for(1000ms);
+    const std::uint64_t failures = w.stats().poll_failures;
+    ::setrlimit(RLIMIT_NOFILE, &old);
+    // A spinning loop fails millions of times a second; the backoff (1 ms doubling to
+    // 100 ms) about 16 times.
+    if (failures < 3 || failures > 50) {
+      std::fprintf(stderr, "poll failures in 1 s: %llu (want 3..50)\n", static_cast<unsigned long long>(failures));
+      return 12;
+    }
+    if (!w.push(bytes("after\n"))) return 13;
+    if (pty.read_for(2000ms, 6) != "after\n") return 14;
+    std::vector<std::string> log;
+    int failed_lines = 0, recovered_lines = 0;
+    wait_until([&] {
+      for (auto& l : w.take_log()) {
+        failed_lines += l.find("poll failed (Invalid argument)") != std::string::npos;
+        recovered_lines += l.find("poll works again after") != std::string::npos;
+        log.push_back(std::move(l));
+      }
+      return recovered_lines > 0;
+    }, 2000ms);
+    if (failed_lines != 1 || recovered_lines != 1) {
+      for (const auto& l : log) std::fprintf(stderr, "log: %s\n", l.c_str());
+      return 15;
+    }
+    return 0;
+  });
+  EXPECT_EQ(rc, 0) << "see the child's stderr above";
+}
+
+// The wake-up descriptor is owned (UniqueFd): when the I/O thread cannot start, the
+// constructor throws and leaves no descriptor behind. The thread is made to fail by asking
+// for a 1 GiB default stack under an address-space limit only slightly above what the
+// process uses.
+TEST(SerialWriter, NoDescriptorLeaksWhenTheThreadCannotStart) {
+  const int rc = in_child([]() -> int {
+    Pty pty;
+    SerialWriterConfig cfg;
+    cfg.port = SerialConfig{pty.slave_path, 115200, false};
+    pthread_attr_t attr;
+    ::pthread_attr_init(&attr);
+    ::pthread_attr_setstacksize(&attr, std::size_t{1} << 30);
+    if (::pthread_setattr_default_np(&attr) != 0) return 20;
+    long vm_kb = 0;
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+      if (line.rfind("VmSize:", 0) == 0) vm_kb = std::strtol(line.c_str() + 7, nullptr, 10);
+    const int before = open_fd_count();
+    rlimit old{};
+    ::getrlimit(RLIMIT_AS, &old);
+    rlimit low = old;
+    low.rlim_cur = static_cast<rlim_t>(vm_kb + 64 * 1024) * 1024;  // 64 MiB headroom
+    if (::setrlimit(RLIMIT_AS, &low) != 0) return 21;
+    bool threw = false;
+    try {
+      SerialWriter w(cfg);
+    } catch (const std::system_error&) {
+      threw = true;
+    }
+    ::setrlimit(RLIMIT_AS, &old);
+    if (!threw) return 22;
+    const int after = open_fd_count();
+    if (after != before) {
+      std::fprintf(stderr, "open descriptors before %d, after the failed constructor %d\n", before, after);
+      return 23;
+    }
+    return 0;
+  });
+  EXPECT_EQ(rc, 0) << "see the child's stderr above";
+}
+
+// close() of a tty waits for unsent output (up to 30 s on a UART with RTS/CTS and CTS low).
+// SerialPort drops it first. The pty stand-in for a blocked line: the master's input queue
+// is filled (nobody reads it), so further bytes wait in the pty's transmit buffer, as they
+// would wait in a UART's with CTS low. None of them may reach the far end after close.
+TEST(SerialPort, ClosingDropsUnsentOutputAndDoesNotWait) {
+  Pty pty;
+  std::chrono::steady_clock::duration close_time{};
+  ssize_t unsent = 0;
+  {
+    SerialPort port(SerialConfig{pty.slave_path, 9600, true});
+    const std::string fill(4096, 'a');
+    ssize_t filled = 0;
+    for (int i = 0; i < 100 && filled < static_cast<ssize_t>(fill.size()); ++i) {
+      const ssize_t n = port.write_some(bytes(fill.substr(static_cast<std::size_t>(filled))));
+      ASSERT_GE(n, 0);
+      filled += n;
+      std::this_thread::sleep_for(5ms);
+    }
+    std::this_thread::sleep_for(50ms);  // the master's input queue is full now
+    unsent = port.write_some(bytes(std::string(2000, 'x')));
+    ASSERT_GT(unsent, 0) << "the pty took no bytes beyond its full input queue";
+    const auto t0 = std::chrono::steady_clock::now();
+    port.close();
+    close_time = std::chrono::steady_clock::now() - t0;
+  }
+  EXPECT_LT(close_time, 200ms);
+  ::fcntl(pty.master, F_SETFL, ::fcntl(pty.master, F_GETFL) | O_NONBLOCK);
+  std::string got;
+  for (int i = 0; i < 50; ++i) {
+    char buf[4096];
+    const ssize_t n = ::read(pty.master, buf, sizeof buf);
+    if (n > 0) {
+      got.append(buf, static_cast<std::size_t>(n));
+      continue;
+    }
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_GT(got.size(), 0U) << "the bytes the far end had already received are its own";
+  EXPECT_EQ(std::count(got.begin(), got.end(), 'x'), 0)
+      << unsent << " bytes were unsent at close; some still reached the far end";
+}
+
+// A 0-byte read after POLLIN is not a hang-up (the old writer closed the port on the first
+// one); a hang-up is POLLHUP/POLLERR/EIO. Only a run of kMaxEmptyReads, which would spin the
+// loop, counts as a dead line.
+TEST(SerialLink, EmptyReadAfterPollInIsNotAHangUp) {
+  Pty pty;
+  SerialLinkConfig cfg;
+  cfg.port = SerialConfig{pty.slave_path, 115200, false};
+  SerialLink link(cfg);
+  link.service(1);
+  ASSERT_TRUE(link.stats().connected);
+  link.on_poll(POLLIN, 2);  // readable, but nothing there
+  EXPECT_TRUE(link.stats().connected);
+  EXPECT_EQ(link.stats().empty_reads, 1U);
+  EXPECT_EQ(link.stats().failures, 0U);
+  ASSERT_EQ(::write(pty.master, "x", 1), 1);
+  std::uint8_t b[8];
+  std::int64_t rx_ns = 0;
+  ASSERT_TRUE(wait_until([&] {
+    pollfd p{link.fd(), POLLIN, 0};
+    if (::poll(&p, 1, 10) > 0) link.on_poll(p.revents, 3);
+    return link.read(b, rx_ns) == 1;
+  }, 1000ms));
+  EXPECT_EQ(b[0], 'x');
+  EXPECT_EQ(rx_ns, 3);
+  for (int i = 0; i < SerialLink::kMaxEmptyReads - 1; ++i) link.on_poll(POLLIN, 4);
+  EXPECT_TRUE(link.stats().connected);  // a data byte reset the run
+  link.on_poll(POLLIN, 5);
+  EXPECT_FALSE(link.stats().connected) << "an endless run of empty reads must not spin the loop";
+  EXPECT_EQ(link.stats().failures, 1U);
+  LinkEvent e;
+  ASSERT_TRUE(link.next_event(e));
+  EXPECT_EQ(e.kind, LinkEvent::Kind::lost);
+  link.service(6);
+  EXPECT_TRUE(link.stats().connected);
+}
+
+// The consumer's side cannot stop the output: received bytes wait in a bounded buffer (the
+// old writer called the consumer's handler on its I/O thread, so a blocking handler stopped
+// every message). A consumer that never reads loses the oldest received bytes, counted.
+TEST(SerialWriter, AConsumerThatNeverReadsCannotStopTheOutput) {
+  Pty pty;
+  SerialWriterConfig cfg;
+  cfg.port = SerialConfig{pty.slave_path, 115200, false};
+  cfg.rx_buffer_bytes = 1024;
+  SerialWriter w(cfg);
+  ASSERT_TRUE(wait_until([&] { return w.stats().connected; }, 2000ms));
+  std::atomic<bool> done{false};
+  std::thread fc([&] {  // the far end talks all the time
+    const std::string chunk(512, 'm');
+    while (!done) {
+      [[maybe_unused]] const ssize_t n = ::write(pty.master, chunk.data(), chunk.size());
+      std::this_thread::sleep_for(1ms);
+    }
+  });
+  std::string got;
+  for (int i = 0; i < 50; ++i) {
+    ASSERT_TRUE(w.push(bytes("fix" + std::to_string(i % 10) + "\n")));
+    got += pty.read_for(200ms, 5);
+    std::this_thread::sleep_for(10ms);
+  }
+  done = true;
+  fc.join();
+  EXPECT_EQ(got.size(), 250U);
+  EXPECT_EQ(w.stats().messages_sent, 50U);
+  EXPECT_GT(w.stats().rx_overflow_bytes, 0U);
+  EXPECT_GT(w.stats().bytes_read, 10'000U);
 }
 
 }  // namespace

@@ -1,7 +1,10 @@
 #pragma once
 // termios serial port (hardware edge; the protocol code in tvp::link never sees it).
 // Raw 8N1, optional RTS/CTS, opened O_NONBLOCK|O_NOCTTY with an exclusive lock (TIOCEXCL,
-// plus flock so that cooperating root processes are excluded too).
+// plus flock so that cooperating root processes are excluded too). No call blocks: writes
+// and reads are non-blocking, and closing drops unsent output first (close() of a tty
+// otherwise waits up to the driver's 30-s closing_wait for it to drain, forever with RTS/CTS
+// and CTS held low).
 
 #include <cstddef>
 #include <cstdint>
@@ -34,15 +37,19 @@ class SerialPort {
   SerialPort(const SerialPort&) = delete;
   SerialPort& operator=(const SerialPort&) = delete;
 
+  /// Drops unsent output (TCOFLUSH), switches RTS/CTS off, sets the driver's closing_wait to
+  /// none where permitted, then closes: never waits for the line. The destructor calls it.
+  void close() noexcept;
+
   [[nodiscard]] int fd() const noexcept { return fd_; }
   [[nodiscard]] const std::string& device() const noexcept { return device_; }
 
   /// Writes as much as the kernel takes now. Returns bytes written (0 if it would block);
   /// −errno on error (EINTR is retried). Never blocks.
   ssize_t write_some(std::span<const std::uint8_t> data) noexcept;
-  /// Reads what is available. Returns bytes read (0 if nothing is available), −errno on
-  /// error (−EIO when the other end is gone, e.g. a closed pty master). A hung-up line may
-  /// also read 0 while poll() reports it readable: the caller treats that as EOF.
+  /// Reads what is available. Returns bytes read (0 if nothing is available, also right
+  /// after poll() reported POLLIN: that is not a hang-up), −errno on error (−EIO when the
+  /// other end is gone, e.g. a closed pty master; poll() then reports POLLHUP/POLLERR).
   ssize_t read_some(std::span<std::uint8_t> buffer) noexcept;
 
  private:
