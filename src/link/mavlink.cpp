@@ -20,6 +20,11 @@ namespace tvp::link {
 static_assert(kMavlinkMaxFrameBytes == MAVLINK_MAX_PACKET_LEN);
 // stream_requester.cpp relies on these without including the generated headers
 static_assert(MAV_CMD_SET_MESSAGE_INTERVAL == 511 && MAV_RESULT_ACCEPTED == 0 && MAV_RESULT_IN_PROGRESS == 5);
+static_assert(static_cast<int>(StatusSeverity::error) == MAV_SEVERITY_ERROR &&
+              static_cast<int>(StatusSeverity::warning) == MAV_SEVERITY_WARNING &&
+              static_cast<int>(StatusSeverity::notice) == MAV_SEVERITY_NOTICE &&
+              static_cast<int>(StatusSeverity::info) == MAV_SEVERITY_INFO);
+static_assert(kStatusTextMaxChars == sizeof(mavlink_statustext_t::text));
 
 namespace {
 
@@ -92,6 +97,7 @@ std::size_t max_frame_bytes(OutMessage message) noexcept {
     case OutMessage::landing_target: payload = MAVLINK_MSG_ID_LANDING_TARGET_LEN; break;
     case OutMessage::timesync: payload = MAVLINK_MSG_ID_TIMESYNC_LEN; break;
     case OutMessage::command_long: payload = MAVLINK_MSG_ID_COMMAND_LONG_LEN; break;
+    case OutMessage::statustext: payload = MAVLINK_MSG_ID_STATUSTEXT_LEN; break;
   }
   return payload + MAVLINK_NUM_NON_PAYLOAD_BYTES;
 }
@@ -285,6 +291,14 @@ std::size_t MavlinkEncoder::set_message_interval(FcStream stream, double rate_hz
   c.param1 = static_cast<float>(message_id(stream));
   c.param2 = rate_hz > 0.0 ? static_cast<float>(std::round(1e6 / rate_hz)) : -1.0F;  // µs; −1 = off
   TVP_ENCODE(command_long, c);
+}
+
+std::size_t MavlinkEncoder::statustext(StatusSeverity severity, std::string_view text, std::span<std::uint8_t> out) {
+  mavlink_statustext_t t{};
+  t.severity = static_cast<std::uint8_t>(severity);
+  // Not NUL-terminated when it fills the field (MAVLink's definition); longer text is cut.
+  std::memcpy(t.text, text.data(), std::min(text.size(), sizeof t.text));
+  TVP_ENCODE(statustext, t);
 }
 
 #undef TVP_ENCODE
@@ -565,6 +579,13 @@ std::size_t FcEmulator::system_time(std::uint64_t time_unix_usec, std::uint32_t 
   p.time_unix_usec = time_unix_usec;
   p.time_boot_ms = time_boot_ms;
   TVP_FC_ENCODE(system_time, p);
+}
+
+std::size_t FcEmulator::command_ack(std::uint16_t command, std::uint8_t result, std::span<std::uint8_t> out) {
+  mavlink_command_ack_t p{};
+  p.command = command;
+  p.result = result;
+  TVP_FC_ENCODE(command_ack, p);
 }
 
 std::size_t FcEmulator::timesync(std::int64_t tc1, std::int64_t ts1, std::span<std::uint8_t> out) {

@@ -60,6 +60,18 @@ void StreamRequester::restart() {
   }
 }
 
+bool StreamRequester::request_again(FcStream stream) {
+  for (auto& e : entries_) {
+    if (e.request.stream != stream) continue;
+    if (e.state == State::accepted || e.state == State::gave_up) {
+      e.state = State::pending;
+      e.attempts = 0;
+    }
+    return e.state == State::pending || e.state == State::sent;
+  }
+  return false;
+}
+
 bool StreamRequester::done() const noexcept {
   return std::none_of(entries_.begin(), entries_.end(),
                       [](const Entry& e) { return e.state == State::pending || e.state == State::sent; });

@@ -26,7 +26,7 @@ endif()
 
 # Our models of the flight controllers' parsers (PX4 GPSDriverNMEA, ArduPilot AP_GPS_NMEA and
 # AP_GPS_MAV), used by the link, output, replay and golden tests.
-add_library(tvp_test_fc_oracles STATIC fc_oracles.cpp)
+add_library(tvp_test_fc_oracles STATIC fc_oracles.cpp mavlink_frames.cpp)
 target_include_directories(tvp_test_fc_oracles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tvp_test_fc_oracles PRIVATE tvp_mavlink_headers)
 tvp_target_warnings(tvp_test_fc_oracles)

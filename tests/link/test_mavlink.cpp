@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "mavlink_frames.hpp"
+
 #include "fc_oracles.hpp"
 
 namespace tvp::link {
@@ -352,6 +354,34 @@ TEST(MavlinkReader, SurvivesOnePercentByteErrorsInsertionsAndDrops) {
   EXPECT_LT(n_intact, kFrames * 0.8);  // the corruption really hit a good share of frames
   std::printf("intact %d/%d frames, all accepted; %llu CRC/length rejections, 0 corrupted accepted\n", n_intact,
               kFrames, static_cast<unsigned long long>(reader.stats().crc_errors));
+}
+
+}  // namespace
+}  // namespace tvp::link
+
+namespace tvp::link {
+namespace {
+
+TEST(MavlinkEncoder, StatustextCarriesSeverityAndTextCutAtFiftyCharacters) {
+  MavlinkEncoder enc(MavlinkConfig{});
+  std::array<std::uint8_t, kMavlinkMaxFrameBytes> buf{};
+  std::vector<std::uint8_t> stream;
+  auto add = [&](std::size_t n) {
+    ASSERT_GT(n, 0U);
+    stream.insert(stream.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
+  };
+  add(enc.statustext(StatusSeverity::warning, "tvp: camera lost", buf));
+  const std::string long_text(70, 'z');
+  add(enc.statustext(StatusSeverity::info, long_text, buf));
+  const test::FrameStream s = test::decode_frames(stream);
+  EXPECT_EQ(s.crc_errors, 0U);
+  ASSERT_EQ(s.frames.size(), 2U);
+  EXPECT_EQ(s.frames[0].msgid, test::kMsgStatustext);
+  EXPECT_EQ(s.frames[0].severity, 4);  // MAV_SEVERITY_WARNING
+  EXPECT_EQ(s.frames[0].text, "tvp: camera lost");
+  EXPECT_EQ(s.frames[1].text, std::string(kStatusTextMaxChars, 'z'));
+  EXPECT_EQ(s.frames[1].severity, 6);
+  EXPECT_LE(stream.size(), 2 * max_frame_bytes(OutMessage::statustext));
 }
 
 }  // namespace

@@ -42,6 +42,22 @@ TEST(StreamRequester, GivesUpOnASilentFc) {
   EXPECT_TRUE(r.done());
 }
 
+TEST(StreamRequester, AStreamAcceptedButNotArrivingIsAskedForAgain) {
+  StreamRequester r({{FcStream::attitude, 50}, {FcStream::system_time, 1}});
+  ASSERT_EQ(r.due(0)->stream, FcStream::attitude);
+  r.on_ack(FcCommandAck{kSetInterval, 0});
+  ASSERT_EQ(r.due(1)->stream, FcStream::system_time);
+  r.on_ack(FcCommandAck{kSetInterval, 3});  // rejected
+  EXPECT_TRUE(r.done());
+  EXPECT_TRUE(r.request_again(FcStream::attitude));
+  EXPECT_FALSE(r.request_again(FcStream::system_time)) << "a rejected stream waits for restart()";
+  EXPECT_FALSE(r.request_again(FcStream::altitude)) << "never requested";
+  const auto again = r.due(2);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->stream, FcStream::attitude);
+  EXPECT_EQ(r.request(0).rate_hz, 50.0);
+}
+
 TEST(StreamRequester, DefaultsCoverWhatThePipelineNeeds) {
   const auto d = default_stream_requests();
   ASSERT_FALSE(d.empty());

@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -80,8 +81,13 @@ void validate(const MavlinkConfig& config);
 /// The messages we send, for the line budget (bytes × rate against the baud rate).
 enum class OutMessage : std::uint8_t {
   heartbeat, gps_input, vision_position_estimate, set_gps_global_origin, landing_target, timesync,
-  command_long,
+  command_long, statustext,
 };
+
+/// MAV_SEVERITY of a STATUSTEXT (the FC shows it to the pilot's ground station).
+enum class StatusSeverity : std::uint8_t { error = 3, warning = 4, notice = 5, info = 6 };
+/// Characters a STATUSTEXT carries (MAVLink's char[50]).
+inline constexpr std::size_t kStatusTextMaxChars = 50;
 /// Longest MAVLink 2 frame of that message as our encoder writes it (unsigned): the
 /// generated definition's payload length plus header and CRC, bytes.
 std::size_t max_frame_bytes(OutMessage message) noexcept;
@@ -140,6 +146,9 @@ class MavlinkEncoder {
 
   /// COMMAND_LONG MAV_CMD_SET_MESSAGE_INTERVAL to the FC; rate_hz ≤ 0 disables the stream.
   std::size_t set_message_interval(FcStream stream, double rate_hz, std::span<std::uint8_t> out);
+
+  /// STATUSTEXT (health changes for the ground station); text beyond kStatusTextMaxChars is cut.
+  std::size_t statustext(StatusSeverity severity, std::string_view text, std::span<std::uint8_t> out);
 
   [[nodiscard]] const MavlinkConfig& config() const noexcept { return config_; }
 
@@ -275,6 +284,8 @@ class FcEmulator {
   std::size_t altitude(std::uint64_t time_usec, double altitude_relative_m, std::span<std::uint8_t> out);
   std::size_t system_time(std::uint64_t time_unix_usec, std::uint32_t time_boot_ms, std::span<std::uint8_t> out);
   std::size_t timesync(std::int64_t tc1, std::int64_t ts1, std::span<std::uint8_t> out);
+  /// COMMAND_ACK (e.g. for MAV_CMD_SET_MESSAGE_INTERVAL = 511; result MAV_RESULT, 0 = accepted).
+  std::size_t command_ack(std::uint16_t command, std::uint8_t result, std::span<std::uint8_t> out);
   std::size_t scaled_pressure(std::uint32_t time_boot_ms, double press_abs_hpa, double temperature_c,
                               std::span<std::uint8_t> out);
 

@@ -37,9 +37,15 @@ class StreamRequester {
   void on_ack(const FcCommandAck& ack);
   /// Ask again for everything (after an FC reboot).
   void restart();
+  /// Ask again for one stream that was accepted (or went unanswered) but is not arriving: an
+  /// FC may acknowledge and still not send, or forget the rate (ArduPilot re-applies its
+  /// SRn_ stream rates when a GCS connects). A rejected stream is not asked for again until
+  /// restart(). Returns whether the stream is pending again.
+  bool request_again(FcStream stream);
 
   enum class State : std::uint8_t { pending, sent, accepted, rejected, gave_up };
   [[nodiscard]] State state(std::size_t i) const { return entries_.at(i).state; }
+  [[nodiscard]] const StreamRequest& request(std::size_t i) const { return entries_.at(i).request; }
   [[nodiscard]] std::size_t size() const noexcept { return entries_.size(); }
   [[nodiscard]] bool done() const noexcept;
 
