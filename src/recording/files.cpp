@@ -18,6 +18,17 @@ constexpr int kScoreDecimals = 4;
 // Column index if present.
 using Col = std::optional<std::size_t>;
 
+// A daemon processes a frame after its exposure, but its clocks may place the exposure a
+// little after the moment processing starts (a file source on the FC's clock, TIMESYNC's
+// ±RTT/2). Further than this is a corrupt column.
+constexpr std::int64_t kMaxEarlyProcNs = 10'000'000'000;
+
+double as_written(double v, int decimals) {
+  std::string s;
+  append_fixed(s, v, decimals);
+  return parse_double(s).value_or(v);
+}
+
 // The t_ns of each row must be strictly greater than the previous one.
 void check_increasing(const CsvTable& t, std::size_t row, std::size_t col, std::int64_t prev, std::int64_t now,
                       bool strict) {
@@ -72,13 +83,28 @@ std::vector<FrameRow> parse_frames_csv(const CsvTable& t) {
   const std::size_t ct = t.require_column("t_ns");
   if (t.rows() == 0) throw CsvError(t.name() + ": no frame rows, only a header (an empty recording?)");
   const Col cu = t.find_column("utc_ns");
+  const Col cs = t.find_column("sequence"), cpr = t.find_column("proc_ns"), cun = t.find_column("unrecorded_before");
   std::vector<FrameRow> rows;
   rows.reserve(t.rows());
   for (std::size_t r = 0; r < t.rows(); ++r) {
-    FrameRow f{t.get_int(r, ci), t.get_int(r, ct), std::nullopt};
+    FrameRow f;
+    f.index = t.get_int(r, ci);
+    f.t_ns = t.get_int(r, ct);
     if (cu && !t.cell(r, *cu).empty()) {
       f.utc_ns = t.get_int(r, *cu);
       if (*f.utc_ns < 0) t.fail(r, *cu, "utc_ns " + std::to_string(*f.utc_ns) + " before 1970");
+    }
+    if (cs && !t.cell(r, *cs).empty()) f.sequence = t.get_int(r, *cs);
+    if (cpr && !t.cell(r, *cpr).empty()) {
+      f.proc_ns = t.get_int(r, *cpr);
+      if (*f.proc_ns < f.t_ns - kMaxEarlyProcNs)
+        t.fail(r, *cpr, "proc_ns " + std::to_string(*f.proc_ns) + " long before the frame's t_ns " + std::to_string(f.t_ns));
+      if (r > 0 && rows.back().proc_ns && *f.proc_ns <= *rows.back().proc_ns)
+        t.fail(r, *cpr, "proc_ns " + std::to_string(*f.proc_ns) + " not after the previous frame's (frames are processed in order)");
+    }
+    if (cun && !t.cell(r, *cun).empty()) {
+      f.unrecorded_before = t.get_int(r, *cun);
+      if (*f.unrecorded_before < 0) t.fail(r, *cun, "a negative count");
     }
     if (f.index != static_cast<std::int64_t>(r))
       t.fail(r, ci, "index " + std::to_string(f.index) + ", expected " + std::to_string(r) +
@@ -110,9 +136,14 @@ TelemetryLog parse_telemetry_csv(const CsvTable& t) {
   const std::size_t cp = t.require_column("pitch_deg");
   const std::size_t cy = t.require_column("yaw_deg");
   const std::size_t cb = t.require_column("baro_alt_m");
+  const Col crx = t.find_column("rx_ns");
   TelemetryLog log;
   log.attitude.reserve(t.rows());
   log.height.reserve(t.rows());
+  auto rx_of = [&](std::size_t r) {
+    if (t.cell(r, *crx).empty()) t.fail(r, *crx, "empty rx_ns (every sample of a daemon recording has one)");
+    return t.get_int(r, *crx);
+  };
   std::int64_t prev = 0;
   for (std::size_t r = 0; r < t.rows(); ++r) {
     const std::int64_t t_ns = t.get_int(r, ct);
@@ -128,12 +159,14 @@ TelemetryLog parse_telemetry_csv(const CsvTable& t) {
       const double pitch = get_in_range(t, r, cp, -kMaxPitchDeg, kMaxPitchDeg, "pitch is within ±90°");
       const double yaw = get_in_range(t, r, cy, -kMaxYawDeg, kMaxYawDeg, "yaw is within ±360°");
       log.attitude.push_back({t_ns, roll * kRadPerDeg, pitch * kRadPerDeg, yaw * kRadPerDeg});
+      if (crx) log.attitude_rx_ns.push_back(rx_of(r));
     }
     if (!t.cell(r, cb).empty()) {
       if (!log.height.empty() && log.height.back().t_ns >= t_ns)
         t.fail(r, ct, "baro sample at t_ns " + std::to_string(t_ns) + " not after the previous baro sample");
       log.height.push_back(
           {t_ns, get_in_range(t, r, cb, kMinBaroM, kMaxBaroM, "height above the take-off platform, metres")});
+      if (crx) log.height_rx_ns.push_back(rx_of(r));
     }
     if (n_att == 0 && t.cell(r, cb).empty()) t.fail_row(r, "row has neither attitude nor baro_alt_m");
   }
@@ -142,10 +175,22 @@ TelemetryLog parse_telemetry_csv(const CsvTable& t) {
 
 TelemetryLog read_telemetry_csv(const std::string& path) { return parse_telemetry_csv(CsvTable::read_file(path)); }
 
-TelemetryCsvWriter::TelemetryCsvWriter(const std::string& path)
-    : csv_(path, {"t_ns", "roll_deg", "pitch_deg", "yaw_deg", "baro_alt_m"}) {}
+TelemetryCsvWriter::TelemetryCsvWriter(const std::string& path, bool rx_column)
+    : csv_(path, rx_column ? std::vector<std::string>{"t_ns", "roll_deg", "pitch_deg", "yaw_deg", "baro_alt_m", "rx_ns"}
+                           : std::vector<std::string>{"t_ns", "roll_deg", "pitch_deg", "yaw_deg", "baro_alt_m"}),
+      rx_column_(rx_column) {}
 
-void TelemetryCsvWriter::write(std::int64_t t_ns, const AttitudeSample* a, const HeightSample* h) {
+AttitudeSample as_recorded(const AttitudeSample& a) {
+  // The same conversions as the writer and parse_telemetry_csv, in the same order.
+  return {a.t_ns, as_written(a.roll_rad * kDegPerRad, kAngleDecimals) * kRadPerDeg,
+          as_written(a.pitch_rad * kDegPerRad, kAngleDecimals) * kRadPerDeg,
+          as_written(a.yaw_rad * kDegPerRad, kAngleDecimals) * kRadPerDeg};
+}
+
+HeightSample as_recorded(const HeightSample& h) { return {h.t_ns, as_written(h.height_m, kMetreDecimals)}; }
+
+void TelemetryCsvWriter::write(std::int64_t t_ns, const AttitudeSample* a, const HeightSample* h,
+                               std::optional<std::int64_t> rx_ns) {
   csv_.integer(t_ns);
   if (a)
     csv_.fixed(a->roll_rad * kDegPerRad, kAngleDecimals)
@@ -157,6 +202,7 @@ void TelemetryCsvWriter::write(std::int64_t t_ns, const AttitudeSample* a, const
     csv_.fixed(h->height_m, kMetreDecimals);
   else
     csv_.empty();
+  if (rx_column_) rx_ns ? csv_.integer(*rx_ns) : csv_.empty();
   csv_.end_row();
 }
 

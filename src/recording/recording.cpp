@@ -41,6 +41,13 @@ std::string prepare_dir(const std::string& dir) {
   return dir;
 }
 
+std::vector<std::string> frames_columns(const RecordingWriterOptions& o) {
+  std::vector<std::string> c{"index", "t_ns"};
+  if (o.utc_column) c.emplace_back("utc_ns");
+  if (o.daemon_columns) c.insert(c.end(), {"sequence", "proc_ns", "unrecorded_before"});
+  return c;
+}
+
 }  // namespace
 
 RecordingReader::RecordingReader(const std::string& dir) : dir_(dir) {
@@ -94,22 +101,34 @@ RecordingWriter::RecordingWriter(const std::string& dir, const RecordingWriterOp
                             join(dir, options.format == VideoFormat::ffv1_mkv ? RecordingLayout::video_mkv
                                                                               : RecordingLayout::frames_dir),
                             options.width_px, options.height_px, options.fps)),
-      frames_csv_(join(dir, RecordingLayout::frames_csv),
-                  options.utc_column ? std::vector<std::string>{"index", "t_ns", "utc_ns"}
-                                     : std::vector<std::string>{"index", "t_ns"}),
-      telemetry_(join(dir, RecordingLayout::telemetry_csv)),
-      utc_column_(options.utc_column) {}
+      frames_csv_(join(dir, RecordingLayout::frames_csv), frames_columns(options)),
+      telemetry_(join(dir, RecordingLayout::telemetry_csv), options.daemon_columns),
+      utc_column_(options.utc_column),
+      daemon_columns_(options.daemon_columns) {}
 
 void RecordingWriter::write_frame(const cv::Mat& grey, std::int64_t t_ns, std::optional<std::int64_t> utc_ns) {
-  if (index_ > 0 && t_ns <= last_t_ns_)
-    throw CsvError(frames_csv_.path() + ": frame " + std::to_string(index_) + " t_ns " + std::to_string(t_ns) +
+  FrameRow row;
+  row.t_ns = t_ns;
+  row.utc_ns = utc_ns;
+  write_frame(grey, row);
+}
+
+void RecordingWriter::write_frame(const cv::Mat& grey, const FrameRow& row) {
+  if (index_ > 0 && row.t_ns <= last_t_ns_)
+    throw CsvError(frames_csv_.path() + ": frame " + std::to_string(index_) + " t_ns " + std::to_string(row.t_ns) +
                    " not after the previous frame's " + std::to_string(last_t_ns_));
   sink_->write(grey);
-  frames_csv_.integer(index_).integer(t_ns);
-  if (utc_column_) utc_ns ? frames_csv_.integer(*utc_ns) : frames_csv_.empty();
+  frames_csv_.integer(index_).integer(row.t_ns);
+  auto opt = [this](const std::optional<std::int64_t>& v) { v ? frames_csv_.integer(*v) : frames_csv_.empty(); };
+  if (utc_column_) opt(row.utc_ns);
+  if (daemon_columns_) {
+    opt(row.sequence);
+    opt(row.proc_ns);
+    opt(row.unrecorded_before);
+  }
   frames_csv_.end_row();
   ++index_;
-  last_t_ns_ = t_ns;
+  last_t_ns_ = row.t_ns;
 }
 
 void RecordingWriter::write_config(const std::string& toml_text) {

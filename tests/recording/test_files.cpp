@@ -97,9 +97,13 @@ TEST(Csv, TableToleratesCrlfSpacesAndBlankLines) {
 TEST(Frames, OptionalUtcColumnRoundTrips) {
   TempDir d;
   std::vector<FrameRow> rows;
-  for (int i = 0; i < 5; ++i)
-    rows.push_back({i, 1'000'000'000 + i * 33'333'333LL,
-                    i == 1 ? std::nullopt : std::optional<std::int64_t>(1'717'236'000'000'000'000 + i * 33'333'333LL)});
+  for (int i = 0; i < 5; ++i) {
+    FrameRow row;
+    row.index = i;
+    row.t_ns = 1'000'000'000 + i * 33'333'333LL;
+    if (i != 1) row.utc_ns = 1'717'236'000'000'000'000 + i * 33'333'333LL;
+    rows.push_back(row);
+  }
   write_frames_csv(d.file("u.csv"), rows);
   const auto back = read_frames_csv(d.file("u.csv"));
   ASSERT_EQ(back.size(), rows.size());
@@ -124,7 +128,12 @@ TEST(Frames, OptionalUtcColumnRoundTrips) {
 TEST(Frames, RoundTripIsByteIdentical) {
   TempDir d;
   std::vector<FrameRow> rows;
-  for (int i = 0; i < 50; ++i) rows.push_back({i, 1'000'000'000 + i * 33'333'333LL + (i % 3), std::nullopt});
+  for (int i = 0; i < 50; ++i) {
+    FrameRow row;
+    row.index = i;
+    row.t_ns = 1'000'000'000 + i * 33'333'333LL + (i % 3);
+    rows.push_back(row);
+  }
   write_frames_csv(d.file("a.csv"), rows);
   const auto back = read_frames_csv(d.file("a.csv"));
   ASSERT_EQ(back.size(), rows.size());

@@ -186,5 +186,74 @@ TEST(Recording, MissingPiecesAreNamed) {
   }
 }
 
+// A daemon recording carries what its run loop decided on: per frame the driver's sequence,
+// the time it entered the pipeline and the frames the recorder had to drop before it; per
+// telemetry sample the time it reached the pipeline. Read back exactly.
+TEST(Recording, DaemonColumnsRoundTrip) {
+  TempDir d;
+  const auto frames = make_frames(3);
+  RecordingWriterOptions o{VideoFormat::png_sequence, kW, kH, 30.0};
+  o.utc_column = true;
+  o.daemon_columns = true;
+  {
+    RecordingWriter w(d.sub("rec"), o);
+    for (int i = 0; i < 3; ++i) {
+      FrameRow row;
+      row.t_ns = 1'000'000'000LL + 33'333'333LL * i;
+      row.utc_ns = 1'717'236'000'000'000'000LL + 33'333'333LL * i;
+      row.sequence = 40 + 2 * i;
+      row.proc_ns = row.t_ns + 7'000'000 + i;
+      row.unrecorded_before = i == 2 ? 1 : 0;
+      w.write_frame(frames[static_cast<std::size_t>(i)], row);
+    }
+    const AttitudeSample a{990'000'000, 0.01, 0.02, 0.03};
+    const HeightSample h{995'000'000, 12.5};
+    w.telemetry().write(a.t_ns, &a, nullptr, 1'001'000'000);
+    w.telemetry().write(h.t_ns, nullptr, &h, 1'002'000'000);
+    w.write_config("[target]\nbig_size_m = 3.0\n");
+    w.close();
+  }
+  RecordingReader r(d.sub("rec"));
+  ASSERT_EQ(r.frames().size(), 3U);
+  EXPECT_EQ(r.frames()[1].sequence, 42);
+  EXPECT_EQ(r.frames()[1].proc_ns, 1'000'000'000LL + 33'333'333LL + 7'000'001);
+  EXPECT_EQ(r.frames()[2].unrecorded_before, 1);
+  EXPECT_EQ(r.frames()[0].utc_ns, 1'717'236'000'000'000'000LL);
+  ASSERT_EQ(r.telemetry().attitude_rx_ns.size(), 1U);
+  EXPECT_EQ(r.telemetry().attitude_rx_ns[0], 1'001'000'000);
+  ASSERT_EQ(r.telemetry().height_rx_ns.size(), 1U);
+  EXPECT_EQ(r.telemetry().height_rx_ns[0], 1'002'000'000);
+}
+
+// as_recorded() gives bit for bit what telemetry.csv reads back, so that a daemon feeding
+// its pipeline these values and a replay of its recording compute with identical inputs.
+TEST(Recording, AsRecordedIsWhatTheCsvReadsBack) {
+  TempDir d;
+  const std::string path = d.sub("t.csv");
+  std::vector<AttitudeSample> att;
+  std::vector<HeightSample> hgt;
+  cv::RNG rng(3);
+  {
+    TelemetryCsvWriter w(path);
+    for (int i = 0; i < 200; ++i) {
+      const AttitudeSample a{i * 1000LL, rng.uniform(-3.14, 3.14), rng.uniform(-1.5, 1.5), rng.uniform(-3.14, 3.14)};
+      const HeightSample h{i * 1000LL, rng.uniform(-50.0, 400.0)};
+      att.push_back(as_recorded(a));
+      hgt.push_back(as_recorded(h));
+      w.write(a.t_ns, &a, &h);
+    }
+    w.close();
+  }
+  const TelemetryLog back = read_telemetry_csv(path);
+  ASSERT_EQ(back.attitude.size(), att.size());
+  for (std::size_t i = 0; i < att.size(); ++i) {
+    EXPECT_EQ(back.attitude[i].roll_rad, att[i].roll_rad) << i;
+    EXPECT_EQ(back.attitude[i].pitch_rad, att[i].pitch_rad) << i;
+    EXPECT_EQ(back.attitude[i].yaw_rad, att[i].yaw_rad) << i;
+    EXPECT_EQ(back.height[i].height_m, hgt[i].height_m) << i;
+  }
+  EXPECT_TRUE(back.attitude_rx_ns.empty());
+}
+
 }  // namespace
 }  // namespace tvp::recording

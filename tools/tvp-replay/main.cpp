@@ -87,7 +87,10 @@ std::vector<tvp::recording::FrameRow> frames_from_video_rate(const std::string& 
   if (!tel.attitude.empty()) t0 = tel.attitude.front().t_ns;
   std::vector<tvp::recording::FrameRow> rows;
   for (std::int64_t i = 0; i < static_cast<std::int64_t>(count); ++i) {
-    rows.push_back({i, t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1e9 / fps)), std::nullopt});
+    tvp::recording::FrameRow row;
+    row.index = i;
+    row.t_ns = t0 + static_cast<std::int64_t>(std::llround(static_cast<double>(i) * 1e9 / fps));
+    rows.push_back(row);
   }
   return rows;
 }

@@ -21,6 +21,7 @@
 namespace tvp::recording {
 
 // ------------------------------------------------------- frames.csv: index,t_ns[,utc_ns]
+//                                    [,sequence,proc_ns,unrecorded_before] (daemon recordings)
 struct FrameRow {
   std::int64_t index = 0;  ///< 0, 1, 2, … in video order
   std::int64_t t_ns = 0;   ///< exposure midpoint, CLOCK_MONOTONIC
@@ -28,6 +29,17 @@ struct FrameRow {
   /// it (the time stamped on what was sent to the flight controller). An empty cell or no
   /// column: not known. tvp-replay stamps the outputs with it (link::UtcSource::recording).
   std::optional<std::int64_t> utc_ns;
+  /// Columns a daemon recording adds (tvpd, src/daemon/README.md):
+  /// sequence: the capture driver's frame counter (a file source: the frame's index in the
+  /// recording it plays);
+  std::optional<std::int64_t> sequence;
+  /// proc_ns: CLOCK_MONOTONIC when the frame entered the pipeline; every telemetry sample
+  /// whose rx_ns is at or before it had been fed to the pipeline, no other (the replay feeds
+  /// the same and reproduces the daemon's fixes);
+  std::optional<std::int64_t> proc_ns;
+  /// unrecorded_before: frames the pipeline processed (their fixes are in fixes.csv) that
+  /// the recorder had to drop since the previous row (a slow disk).
+  std::optional<std::int64_t> unrecorded_before;
 };
 /// Indices must be 0, 1, 2, … (the video order) and t_ns strictly increasing; utc_ns, where
 /// present, after 1970.
@@ -41,6 +53,10 @@ void write_frames_csv(const std::string& path, const std::vector<FrameRow>& rows
 struct TelemetryLog {
   std::vector<AttitudeSample> attitude;
   std::vector<HeightSample> height;  ///< baro_alt_m: UAV height above the take-off platform
+  /// Optional column rx_ns (daemon recordings): CLOCK_MONOTONIC when each sample reached the
+  /// daemon's pipeline, one per sample of attitude / height; both empty without the column.
+  std::vector<std::int64_t> attitude_rx_ns;
+  std::vector<std::int64_t> height_rx_ns;
 };
 /// Rows must be in non-decreasing t_ns; within each stream t_ns strictly increases. An
 /// empty cell means "no new value"; roll, pitch and yaw are all present or all empty.
@@ -56,17 +72,27 @@ void write_telemetry(TelemetryCsvWriter& writer, const TelemetryLog& log);
 /// Streaming telemetry writer (the daemon records as samples arrive).
 class TelemetryCsvWriter {
  public:
-  explicit TelemetryCsvWriter(const std::string& path);
+  /// rx_column: add the rx_ns column (daemon recordings).
+  explicit TelemetryCsvWriter(const std::string& path, bool rx_column = false);
   void write_attitude(const AttitudeSample& s);
   void write_height(const HeightSample& s);
-  /// One row with both (either may be absent).
-  void write(std::int64_t t_ns, const AttitudeSample* attitude, const HeightSample* height);
+  /// One row with both (either may be absent); rx_ns goes into the rx_ns column (empty cell
+  /// when nullopt; ignored without the column).
+  void write(std::int64_t t_ns, const AttitudeSample* attitude, const HeightSample* height,
+             std::optional<std::int64_t> rx_ns = std::nullopt);
   void flush() { csv_.flush(); }
   void close() { csv_.close(); }
 
  private:
   CsvWriter csv_;
+  bool rx_column_ = false;
 };
+
+/// A sample exactly as it reads back from telemetry.csv (angles in degrees with 9 decimals,
+/// heights with 6): the daemon feeds its pipeline these values, so that a replay of its
+/// recording computes with bit-identical inputs.
+AttitudeSample as_recorded(const AttitudeSample& sample);
+HeightSample as_recorded(const HeightSample& sample);
 
 // ------ truth.csv / reference tracks: t_ns,north_m,east_m,down_m[,yaw_deg][,lat_deg,lon_deg,alt_m]
 /// One reference sample (RTK or the renderer's exact truth). A file has the NED columns,

@@ -75,6 +75,9 @@ struct RecordingWriterOptions {
   double fps = 30.0;  ///< container metadata only; the true times are in frames.csv
   /// frames.csv gets the utc_ns column (each frame's UTC as the recorder knew it).
   bool utc_column = false;
+  /// A daemon recording: frames.csv gets sequence, proc_ns and unrecorded_before, and
+  /// telemetry.csv rx_ns (files.hpp), so that a replay reproduces what the daemon did.
+  bool daemon_columns = false;
 };
 
 /// Writes a recording directory: frames + frames.csv as they come, telemetry.csv through
@@ -86,6 +89,9 @@ class RecordingWriter {
   /// Throws CsvError when t_ns does not increase or the frame has the wrong size/type.
   /// utc_ns goes into the utc_ns column (empty cell when nullopt; ignored without the column).
   void write_frame(const cv::Mat& grey, std::int64_t t_ns, std::optional<std::int64_t> utc_ns = std::nullopt);
+  /// The same with every frames.csv column of the row (index is the writer's own count;
+  /// the daemon columns are written only with RecordingWriterOptions::daemon_columns).
+  void write_frame(const cv::Mat& grey, const FrameRow& row);
   TelemetryCsvWriter& telemetry() noexcept { return telemetry_; }
   void write_config(const std::string& toml_text);
   int frames_written() const noexcept { return static_cast<int>(index_); }
@@ -100,6 +106,7 @@ class RecordingWriter {
   std::int64_t index_ = 0;
   std::int64_t last_t_ns_ = 0;
   bool utc_column_ = false;
+  bool daemon_columns_ = false;
 };
 
 }  // namespace tvp::recording
