@@ -13,6 +13,8 @@
 
 #include <toml++/toml.h>
 
+#include "tvp_default_toml.hpp"  // kDefaultToml: config/tvpd.toml, embedded at build time
+
 namespace tvp::config {
 namespace {
 
@@ -214,12 +216,12 @@ class Section {
 
 const std::vector<std::string> kSections = {"camera",    "mount",  "target",    "survey",      "detector",
                                             "telemetry", "height", "smoothing", "uncertainty", "outputs",
-                                            "capture"};
+                                            "capture",   "daemon", "logging",   "recording"};
 /// Every section a `--set` may name, nested ones included.
 const std::vector<std::string> kSetSections = {"camera",    "mount",       "target",  "survey",
                                                "detector",  "telemetry",   "height",  "smoothing",
                                                "uncertainty", "outputs", "outputs.nmea", "outputs.mavlink",
-                                               "capture"};
+                                               "capture",   "daemon",      "logging", "recording"};
 
 void read_camera(const Context& ctx, const toml::table& root, CameraConfig& c) {
   Section s(ctx, &root, "camera");
@@ -569,6 +571,52 @@ void read_capture(const Context& ctx, const toml::table& root, const geometry::I
   if (const auto e = cap::validate(c)) s.fail(e->key, s.node(e->key.c_str()), e->message);
 }
 
+/// [daemon] (tvp/daemon/params.hpp): the keys, then DaemonParams' own check naming the key.
+void read_daemon(const Context& ctx, const toml::table& root, daemon::DaemonParams& d) {
+  Section s(ctx, &root, "daemon");
+  d.ready_timeout_s = s.number("ready_timeout_s", d.ready_timeout_s, Range{0.0, 600.0, true, false});
+  d.telemetry_wait_ms = s.number("telemetry_wait_ms", d.telemetry_wait_ms, between(0.0, 1000.0));
+  d.target_lost_s = s.number("target_lost_s", d.target_lost_s, Range{0.0, 3600.0, true, false});
+  d.telemetry_stale_ms = s.number("telemetry_stale_ms", d.telemetry_stale_ms, Range{0.0, 60000.0, true, false});
+  d.statustext = s.boolean("statustext", d.statustext);
+  d.file_clock = s.string("file_clock", std::string(daemon::to_string(d.file_clock)), {"start", "fc"}) == "fc"
+                     ? daemon::FileClock::fc
+                     : daemon::FileClock::start;
+  s.finish();
+  if (const auto e = daemon::validate(d)) s.fail(e->key, s.node(e->key.c_str()), e->message);
+}
+
+/// [logging]: one level for everything, and a level per category ("" = the general one).
+void read_logging(const Context& ctx, const toml::table& root, daemon::LoggingParams& l) {
+  Section s(ctx, &root, "logging");
+  const std::vector<std::string> levels(daemon::kLogLevelNames.begin(), daemon::kLogLevelNames.end());
+  l.level = *daemon::log_level_from_string(s.string("level", std::string(daemon::to_string(l.level)), levels));
+  std::vector<std::string> or_inherit = levels;
+  or_inherit.insert(or_inherit.begin(), "");
+  for (std::size_t c = 1; c < daemon::kLogCategoryNames.size(); ++c) {  // "daemon" is `level` itself
+    const std::string key(daemon::kLogCategoryNames[c]);
+    const std::optional<daemon::LogLevel> def = l.category[c];
+    const std::string v = s.string(key.c_str(), def ? std::string(daemon::to_string(*def)) : "", or_inherit);
+    l.category[c] = v.empty() ? std::nullopt : daemon::log_level_from_string(v);
+  }
+  s.finish();
+}
+
+/// [recording] (tvp/daemon/params.hpp).
+void read_recording(const Context& ctx, const toml::table& root, daemon::RecordingParams& r) {
+  Section s(ctx, &root, "recording");
+  r.enabled = s.boolean("enabled", r.enabled);
+  r.directory = s.string("directory", r.directory);
+  r.split_mb = s.number("split_mb", r.split_mb, between(1.0, 1'000'000.0));
+  r.min_free_mb = s.number("min_free_mb", r.min_free_mb, between(0.0, 1'000'000.0));
+  r.queue_frames = s.integer("queue_frames", r.queue_frames, 1, 64);
+  s.finish();
+  if (const auto e = daemon::validate(r)) s.fail(e->key, s.node(e->key.c_str()), e->message);
+  std::filesystem::path p(r.directory);
+  if (!r.directory.empty() && p.is_relative() && !ctx.base_dir.empty())
+    r.directory = (std::filesystem::path(ctx.base_dir) / p).string();
+}
+
 void apply_overrides(Context& ctx, toml::table& root, const std::vector<Override>& overrides) {
   for (const Override& o : overrides) {
     const std::string text = o.section + "." + o.key + "=" + o.value;
@@ -630,21 +678,39 @@ Config from_table(Context& ctx, toml::table& root, const std::vector<Override>& 
   read_uncertainty(ctx, root, cfg.uncertainty);
   read_outputs(ctx, root, cfg.outputs);
   read_capture(ctx, root, cfg.camera.intrinsics, cfg.capture);
+  read_daemon(ctx, root, cfg.daemon);
+  read_logging(ctx, root, cfg.logging);
+  read_recording(ctx, root, cfg.recording);
   return cfg;
 }
 
-Config parse_text(const std::string& text, const std::string& name, const std::string& base_dir,
-                  const std::vector<Override>& overrides) {
-  Context ctx{name, base_dir, {}};
-  toml::table root;
+toml::table parse_toml(const std::string& text, const std::string& name) {
   try {
-    root = toml::parse(text, name);
+    return toml::parse(text, name);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << name << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
     throw ConfigError(os.str());
   }
+}
+
+Config parse_text(const std::string& text, const std::string& name, const std::string& base_dir,
+                  const std::vector<Override>& overrides) {
+  Context ctx{name, base_dir, {}};
+  toml::table root = parse_toml(text, name);
   return from_table(ctx, root, overrides);
+}
+
+/// Every value of `from` replaces the same key's in `into` (tables merged key by key).
+void overlay(toml::table& into, const toml::table& from) {
+  for (auto&& [k, v] : from) {
+    toml::node* have = into.get(k.str());
+    if (v.is_table() && have != nullptr && have->is_table()) {
+      overlay(*have->as_table(), *v.as_table());
+    } else {
+      into.insert_or_assign(k.str(), v);
+    }
+  }
 }
 
 }  // namespace
@@ -679,6 +745,24 @@ Config defaults() {
   cfg.capture.width_px = cfg.camera.width_px;
   cfg.capture.height_px = cfg.camera.height_px;
   return cfg;
+}
+
+std::string_view default_toml() noexcept { return kDefaultToml; }
+
+std::string effective_toml(const std::string& text, const std::string& name, const std::string& base_dir,
+                           const std::vector<Override>& overrides) {
+  parse_text(text, name, base_dir, overrides);  // the file must load: its errors name its own lines
+  Context ctx{name, base_dir, {}};
+  toml::table user = parse_toml(text, name);
+  apply_overrides(ctx, user, overrides);
+  toml::table all = parse_toml(std::string(kDefaultToml), "config/tvpd.toml (built in)");
+  overlay(all, user);
+  std::ostringstream os;
+  os << "# The effective configuration of " << (name.empty() ? "the defaults" : name)
+     << ": every key, the file's values and --set overrides in place of the defaults.\n"
+     << "# Key by key documentation: config/tvpd.toml.\n\n"
+     << all << "\n";
+  return os.str();
 }
 
 Config load_string(const std::string& text, const std::string& name, const std::string& base_dir,

@@ -91,7 +91,7 @@ TEST(Config, ShippedFileDocumentsEveryKey) {
     return ss.str();
   }();
   for (const char* section : {"camera", "mount", "target", "survey", "detector", "telemetry", "height", "smoothing",
-                              "uncertainty", "outputs.nmea", "outputs.mavlink"}) {
+                              "uncertainty", "outputs.nmea", "outputs.mavlink", "daemon", "logging", "recording"}) {
     const std::string e = error_of(std::string("[") + section + "]\nzz_not_a_key = 1\n");
     const auto open = e.find("(known keys: ");
     ASSERT_NE(open, std::string::npos) << e;

@@ -10,9 +10,11 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tvp/capture/params.hpp"
+#include "tvp/daemon/params.hpp"
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/attitude.hpp"
 #include "tvp/geometry/camera.hpp"
@@ -133,6 +135,11 @@ struct Config {
   /// when the section leaves them 0) and agree with [camera]; a relative file-source
   /// device is resolved against the config file's folder.
   capture::CaptureParams capture;
+  /// [daemon], [logging], [recording]: the on-board daemon (tvpd). A relative recording
+  /// directory is resolved against the config file's folder.
+  daemon::DaemonParams daemon;
+  daemon::LoggingParams logging;
+  daemon::RecordingParams recording;
 };
 
 /// One `--set section.key=value` override; value is parsed as a TOML value
@@ -154,6 +161,16 @@ Config load_string(const std::string& text, const std::string& name, const std::
                    const std::vector<Override>& overrides = {});
 /// All defaults (the values tvpd.toml documents).
 Config defaults();
+
+/// The effective configuration as TOML: every section and key of the documented default
+/// file (config/tvpd.toml, built in), with each value the file `text` (and the overrides)
+/// sets in its place. Parsed again with the same base_dir it gives the same Config as
+/// load_string(text, …); `tvpd --check-config` prints it and a recording stores it as its
+/// config.toml. Throws ConfigError like load_string for a file that does not load.
+std::string effective_toml(const std::string& text, const std::string& name, const std::string& base_dir,
+                           const std::vector<Override>& overrides = {});
+/// The built-in copy of config/tvpd.toml.
+std::string_view default_toml() noexcept;
 
 geometry::CameraModel to_camera(const Config& cfg);
 geometry::Mount to_mount(const Config& cfg);
