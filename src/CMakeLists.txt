@@ -11,7 +11,10 @@ set(TVP_STAGES
   output      # per-fix FC output streams (NMEA epochs, MAVLink frames) at their rates
   config      # TOML configuration with file/line/key errors
   pipeline    # telemetry buffer, per-frame fix, smoothing
-  serial      # termios serial port (hardware edge)
+  runloop     # the one run loop of tvpd and tvp-replay: telemetry coverage wait → pipeline
+  fc          # the FC session: MAVLink reader, time sync, UTC, stream requests, outputs (pure)
+  serial      # termios serial port, one line as a poll-driven state machine (hardware edge)
+  daemon      # tvpd's threads: capture → run loop → FC session → serial, recorder, systemd (edges)
 )
 foreach(stage IN LISTS TVP_STAGES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)

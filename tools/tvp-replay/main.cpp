@@ -43,6 +43,8 @@
 #include "tvp/recording/frames.hpp"
 #include "tvp/recording/output_files.hpp"
 #include "tvp/recording/recording.hpp"
+#include "tvp/runloop/playback.hpp"
+#include "tvp/runloop/run_loop.hpp"
 
 namespace fs = std::filesystem;
 
@@ -354,11 +356,15 @@ int run(const Options& o) {
   facts.reserve(n);
   Progress progress(n, o.quiet);
 
-  // The daemon processes a frame once the telemetry bracketing its exposure time has
-  // arrived; feeding samples up to t + latency + max_gap reproduces that.
-  const std::int64_t lookahead_ns =
-      static_cast<std::int64_t>(std::llround((cfg.telemetry.latency_ms + cfg.telemetry.max_gap_ms) * 1e6));
-  std::size_t ia = 0, ih = 0;
+  // The daemon's run loop (src/runloop): a frame waits until the telemetry covers its
+  // exposure time, bounded by a deadline. A daemon recording says when each sample arrived
+  // and when each frame was processed, and the replay feeds exactly those samples; other
+  // recordings get the model (runloop/playback.hpp).
+  const tvp::runloop::LoopParams loop_params = tvp::runloop::loop_params(cfg);
+  tvp::runloop::RunLoop loop(pipe, loop_params);
+  tvp::runloop::TelemetryPlayback playback(in.telemetry, loop_params);
+  std::size_t inconsistent = 0;
+  std::int64_t unrecorded = 0;
   cv::Mat grey;
   const auto start = std::chrono::steady_clock::now();
   std::int64_t t = 0;
@@ -379,16 +385,19 @@ int run(const Options& o) {
                                " but " + size_from + " is " + std::to_string(pipe.camera().width_px()) + "x" +
                                std::to_string(pipe.camera().height_px()));
     }
-    while (ia < in.telemetry.attitude.size() && in.telemetry.attitude[ia].t_ns <= t + lookahead_ns) {
-      pipe.push(in.telemetry.attitude[ia++]);
+    std::int64_t proc_ns = 0;
+    if (row.proc_ns && playback.recorded()) {
+      proc_ns = *row.proc_ns;
+      playback.feed_until(loop, proc_ns);
+      if (loop.ready(t, proc_ns) == tvp::runloop::Release::wait) ++inconsistent;
+    } else {
+      proc_ns = tvp::runloop::modelled_processing_time(loop, playback, t, t);
     }
-    while (ih < in.telemetry.height.size() && in.telemetry.height[ih].t_ns <= t + lookahead_ns) {
-      pipe.push(in.telemetry.height[ih++]);
-    }
+    unrecorded += row.unrecorded_before.value_or(0);
     if (o.realtime) {
       std::this_thread::sleep_until(start + std::chrono::nanoseconds(t - in.frames.front().t_ns));
     }
-    const tvp::pipeline::FrameResult& r = pipe.process(grey, t);
+    const tvp::pipeline::FrameResult& r = loop.process(grey, t, proc_ns);
     fixes_csv.write(r.fix);
     fixes.push_back(r.fix);
     const tvp::AttitudeSample att_at_fix{t, r.attitude.roll_rad, r.attitude.pitch_rad, r.attitude.yaw_rad};
@@ -408,6 +417,7 @@ int run(const Options& o) {
     f.output_ms = r.timings.output_ms;
     f.beyond_detector_ms = r.timings.beyond_detector_ms();
     f.total_ms = r.timings.total_ms;
+    f.wait_ms = static_cast<double>(proc_ns - t) * 1e-6;
     facts.push_back(f);
     if (annotator) annotator->write(grey, r);
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -431,6 +441,9 @@ int run(const Options& o) {
   info.height_px = grey.rows;
   info.wall_s = wall_s;
   info.hold_s = cfg.smoothing.hold_s;
+  info.telemetry_feed = playback.recorded() ? "recorded" : "model";
+  info.inconsistent_frames = inconsistent;
+  info.unrecorded_frames = unrecorded;
   const nlohmann::json summary = tvp::replay::make_summary(info, fixes, facts, eval, visibility);
   const std::string table = tvp::replay::summary_table(summary);
   tvp::recording::write_file_atomically(out.staged("summary.json"), summary.dump(2) + "\n", "tvp-replay");

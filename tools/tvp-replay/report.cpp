@@ -156,7 +156,11 @@ json make_summary(const RunInfo& info, const std::vector<Fix>& fixes, const std:
       {"output", timing_json(facts, &FrameFacts::output_ms)},
       {"beyond_detector", timing_json(facts, &FrameFacts::beyond_detector_ms)},
       {"pipeline_total", timing_json(facts, &FrameFacts::total_ms)},
+      {"telemetry_wait", timing_json(facts, &FrameFacts::wait_ms)},
   };
+  s["telemetry_feed"] = info.telemetry_feed;
+  s["inconsistent_frames"] = info.inconsistent_frames;
+  s["unrecorded_frames"] = info.unrecorded_frames;
   s["wall_s"] = info.wall_s;
   s["throughput_fps"] = info.wall_s > 0 ? static_cast<double>(fixes.size()) / info.wall_s : 0.0;
   s["pipeline_fps"] = pipeline_ms_sum > 0 ? static_cast<double>(fixes.size()) / (pipeline_ms_sum * 1e-3) : 0.0;
@@ -196,6 +200,12 @@ std::string summary_table(const json& s) {
      << "\n";
   os << "status       ";
   for (auto& [k, v] : s["status"].items()) os << " " << k << " " << v;
+  os << "\n";
+  os << "telemetry     " << s["telemetry_feed"].get<std::string>() << ": frames waited "
+     << fmt("%.1f", d(s["timing_ms"]["telemetry_wait"]["p50"])) << " ms (p50), "
+     << fmt("%.1f", d(s["timing_ms"]["telemetry_wait"]["max"])) << " ms (max) for their telemetry";
+  if (d(s["inconsistent_frames"]) > 0) os << "; " << s["inconsistent_frames"] << " frames inconsistent with the recording";
+  if (d(s["unrecorded_frames"]) > 0) os << "; " << s["unrecorded_frames"] << " frames processed live were not recorded";
   os << "\n";
   os << "timing (ms)   stage              mean     p95     max\n";
   for (const char* k : {"decode", "detector", "detector_binarise", "detector_segment", "detector_match", "telemetry",

@@ -21,6 +21,9 @@ struct FrameFacts {
   TargetKind detected_target = TargetKind::none;
   double decode_ms = 0, detect_ms = 0, binarise_ms = 0, segment_ms = 0, match_ms = 0;
   double telemetry_ms = 0, geometry_ms = 0, output_ms = 0, beyond_detector_ms = 0, total_ms = 0;
+  /// Processing time − exposure time: how long the run loop held the frame for its
+  /// telemetry (recorded by the daemon, or modelled), ms.
+  double wait_ms = 0;
 };
 
 struct RunInfo {
@@ -28,6 +31,15 @@ struct RunInfo {
   int width_px = 0, height_px = 0;
   double wall_s = 0.0;  ///< the whole frame loop, decoding included
   double hold_s = 0.0;  ///< [smoothing] hold_s, for the visibility analysis
+  /// How telemetry reached the run loop: "recorded" (a daemon recording's rx_ns/proc_ns) or
+  /// "model" (each sample at its time − latency, frames at their exposure time).
+  std::string telemetry_feed;
+  /// Daemon recordings: frames whose recorded processing time the loop did not accept as
+  /// ready with the recorded samples (0 unless the recording is inconsistent).
+  std::size_t inconsistent_frames = 0;
+  /// Daemon recordings: frames the daemon processed but did not record (unrecorded_before):
+  /// after the first, the replay's fixes can differ from the daemon's.
+  std::int64_t unrecorded_frames = 0;
 };
 
 /// Whether the target was in view at each frame, from a renderer truth file.
