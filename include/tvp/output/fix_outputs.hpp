@@ -97,6 +97,11 @@ class FixOutputs {
   /// Call after an FC reboot: the global origin must be sent again.
   void resend_origin() noexcept { origin_sent_ = false; }
 
+  /// The MAVLink encoder these outputs use. Whoever else sends on the same port (TIMESYNC,
+  /// stream requests, STATUSTEXT: the daemon's FC session) encodes with it too, so the FC
+  /// sees one sequence of frame numbers from us (it counts gaps as lost frames).
+  link::MavlinkEncoder& mavlink_encoder() noexcept { return mavlink_; }
+
   struct Counters {
     std::uint64_t nmea_epochs = 0;
     std::uint64_t mavlink_frames = 0;
