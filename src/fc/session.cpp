@@ -282,7 +282,8 @@ std::int64_t FcSession::on_fix(const FixEvent& e) {
   // LOCAL_POSITION_NED if it is recent, moved on by its velocity.
   if (local_ && std::llabs(e.fix.t_ns - local_->t_ns) <= config_.telemetry_stale_ns)
     local = local_->ned_m + local_->ned_mps * (static_cast<double>(e.fix.t_ns - local_->t_ns) * 1e-9);
-  PortSink nmea(nmea_, e.fix.t_ns), mav(mavlink_, e.fix.t_ns);
+  const std::int64_t tag = e.measure_latency ? e.fix.t_ns : 0;
+  PortSink nmea(nmea_, tag), mav(mavlink_, tag);
   outputs_->on_fix(e.fix, e.attitude_at_fix, utc_ns, local, nmea_ ? &nmea : nullptr, mavlink_ ? &mav : nullptr);
   ++state_.fixes;
   state_.nmea_epochs = outputs_->counters().nmea_epochs;

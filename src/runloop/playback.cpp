@@ -5,8 +5,9 @@
 namespace tvp::runloop {
 
 TelemetryPlayback::TelemetryPlayback(const recording::TelemetryLog& log, const LoopParams& params) : log_(log) {
-  recorded_ = log.attitude_rx_ns.size() == log.attitude.size() && log.height_rx_ns.size() == log.height.size() &&
-              (!log.attitude_rx_ns.empty() || !log.height_rx_ns.empty());
+  // Every sample has its receive time (vacuously true without samples: a daemon that had no
+  // FC link recorded none).
+  recorded_ = log.attitude_rx_ns.size() == log.attitude.size() && log.height_rx_ns.size() == log.height.size();
   items_.reserve(log.attitude.size() + log.height.size());
   for (std::size_t i = 0; i < log.attitude.size(); ++i)
     items_.push_back({recorded_ ? log.attitude_rx_ns[i] : log.attitude[i].t_ns - params.latency_ns, true, i});

@@ -74,6 +74,7 @@ TEST(Playback, TheModelReleasesAFrameWhenItsTelemetryArrives) {
   for (int i = 0; i < 10; ++i) log.height.push_back({i * 100 * kMs + 3 * kMs, 50.0});
   TelemetryPlayback play(log, p);
   EXPECT_FALSE(play.recorded());
+  EXPECT_TRUE(TelemetryPlayback(recording::TelemetryLog{}, p).recorded()) << "no samples: nothing to model";
   // Frame at 110 ms: attitude for 115 ms, bracketed by the sample at 120 ms, which arrives
   // at 120 − 5 = 115 ms.
   EXPECT_EQ(modelled_processing_time(loop, play, 110 * kMs, 110 * kMs), 115 * kMs);

@@ -441,7 +441,7 @@ int run(const Options& o) {
   info.height_px = grey.rows;
   info.wall_s = wall_s;
   info.hold_s = cfg.smoothing.hold_s;
-  info.telemetry_feed = playback.recorded() ? "recorded" : "model";
+  info.telemetry_feed = !in.frames.empty() && in.frames.front().proc_ns && playback.recorded() ? "recorded" : "model";
   info.inconsistent_frames = inconsistent;
   info.unrecorded_frames = unrecorded;
   const nlohmann::json summary = tvp::replay::make_summary(info, fixes, facts, eval, visibility);

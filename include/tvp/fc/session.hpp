@@ -103,6 +103,9 @@ struct SessionState {
 struct FixEvent {
   Fix fix;
   AttitudeSample attitude_at_fix;
+  /// The bytes are tagged with the fix's exposure time for the latency measurement; false
+  /// for the no-fix epochs sent while no frame arrives (they have no exposure).
+  bool measure_latency = true;
 };
 
 class FcSession {

@@ -23,7 +23,8 @@ class TelemetryPlayback {
   /// log: a recording's telemetry (with rx_ns when it has the column).
   TelemetryPlayback(const recording::TelemetryLog& log, const LoopParams& params);
 
-  /// Whether the receive times are recorded (else modelled).
+  /// Whether every sample has its recorded receive time (else they are modelled); true for a
+  /// log without samples.
   [[nodiscard]] bool recorded() const noexcept { return recorded_; }
   /// Feeds every sample received at or before now_ns, in receive order.
   void feed_until(RunLoop& loop, std::int64_t now_ns);
