@@ -25,6 +25,9 @@ namespace {
 /// 60 Hz telemetry; the frames themselves are bounded by the slots.
 constexpr std::size_t kEvents = 1024;
 constexpr std::size_t kUtcEntries = 64;
+/// How long after a frame's processing the recorder waits for the UTC its fix was sent
+/// with (the I/O thread's hand-over takes microseconds; this covers a busy scheduler), ns.
+constexpr std::int64_t kUtcWaitNs = 100'000'000;
 /// Telemetry is written in time order once it is this much older than the newest sample
 /// (FC streams arrive in order; ATTITUDE and heights are stamped independently).
 constexpr std::int64_t kTelemetryReorderNs = 1'000'000'000;
@@ -162,9 +165,12 @@ void Recorder::reload(std::string toml, std::string calibration, std::vector<run
 }
 
 void Recorder::utc(std::int64_t t_ns, std::int64_t utc_ns) {
-  std::lock_guard lock(mutex_);
-  utc_ring_[utc_next_] = Utc{t_ns, utc_ns};
-  utc_next_ = (utc_next_ + 1) % utc_ring_.size();
+  {
+    std::lock_guard lock(mutex_);
+    utc_ring_[utc_next_] = Utc{t_ns, utc_ns};
+    utc_next_ = (utc_next_ + 1) % utc_ring_.size();
+  }
+  cv_.notify_all();
 }
 
 RecorderStatus Recorder::status() const {
@@ -341,7 +347,18 @@ void Recorder::handle(Event& e) {
       if (e.slot >= 0) {
         recording::FrameRow row = e.row;
         {
-          std::lock_guard lock(mutex_);
+          // The I/O thread hands the fix to the FC session and then tells us the UTC it
+          // was sent with; the processing thread may get the frame to us first. Wait for
+          // it (this thread only: no fix waits), at most kUtcWaitNs past processing.
+          std::unique_lock lock(mutex_);
+          const auto arrived = [&] {
+            for (const Utc& u : utc_ring_)
+              if (u.t_ns == row.t_ns) return true;
+            return false;
+          };
+          const std::int64_t wait_ns = row.proc_ns.value_or(0) + kUtcWaitNs - mono_ns();
+          if (wait_ns > 0)
+            cv_.wait_for(lock, std::chrono::nanoseconds(wait_ns), [&] { return stop_ || arrived(); });
           for (const Utc& u : utc_ring_)
             if (u.t_ns == row.t_ns && u.utc_ns != 0) row.utc_ns = u.utc_ns;
         }
