@@ -2,6 +2,9 @@
 # Installs every Debian 12 package tvp needs to build, test and benchmark.
 # Idempotent: packages already present are left alone. Called by the README
 # commands and by .ci/run; run as root or with sudo available.
+#   tools/install-deps.sh           the native build, tests and benchmarks
+#   tools/install-deps.sh --cross   also the board (aarch64) build: cross compiler,
+#                                   qemu-user, mmdebstrap (tools/make-sysroot.sh), lintian
 set -euo pipefail
 
 packages=(
@@ -10,6 +13,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   libsystemd-dev libcamera-dev libapriltag-dev
+  # Recordings: FFmpeg's libraries (decode to luma, FFV1/H.264/H.265 encode; libavcodec59
+  # brings libx264 and libx265) and zstd for the search-region mode.
+  libavformat-dev libavcodec-dev libavutil-dev libzstd-dev
   python3 python3-venv
   gpsd gpsd-clients socat
   clang libclang-rt-14-dev
@@ -18,6 +24,9 @@ packages=(
   # (tests/capture/vm; CTest label vm).
   qemu-system-x86 busybox-static cpio xz-utils
 )
+if [ "${1:-}" = "--cross" ]; then
+  packages+=(crossbuild-essential-arm64 qemu-user mmdebstrap lintian)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

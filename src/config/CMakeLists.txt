@@ -7,7 +7,7 @@ if(TARGET tvp::detector)
   configure_file(default_toml.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tvp_default_toml.hpp @ONLY)
   tvp_add_library(config
     SOURCES config.cpp
-    PUBLIC_DEPS tvp::core tvp::geometry tvp::target tvp::detector tvp::output tvp::capture
+    PUBLIC_DEPS tvp::core tvp::geometry tvp::target tvp::detector tvp::output tvp::capture tvp::recording
     PRIVATE_DEPS PkgConfig::TOMLPLUSPLUS)
   target_include_directories(tvp_config PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 endif()

@@ -602,19 +602,28 @@ void read_logging(const Context& ctx, const toml::table& root, daemon::LoggingPa
   s.finish();
 }
 
-/// [recording] (tvp/daemon/params.hpp).
-void read_recording(const Context& ctx, const toml::table& root, daemon::RecordingParams& r) {
+/// [recording]: the format's keys (tvp/recording/params.hpp), then the daemon's
+/// (tvp/daemon/params.hpp), one section; each set checked by its own validate().
+void read_recording(const Context& ctx, const toml::table& root, recording::RecordingParams& r,
+                    daemon::RecorderParams& d) {
   Section s(ctx, &root, "recording");
-  r.enabled = s.boolean("enabled", r.enabled);
-  r.directory = s.string("directory", r.directory);
-  r.split_mb = s.number("split_mb", r.split_mb, between(1.0, 1'000'000.0));
-  r.min_free_mb = s.number("min_free_mb", r.min_free_mb, between(0.0, 1'000'000.0));
-  r.queue_frames = s.integer("queue_frames", r.queue_frames, 1, 64);
+  const std::string mode = s.string("mode", recording::to_string(r.mode), {"region", "ffv1", "h264", "h265", "png"});
+  recording::recording_mode_from_string(mode, r.mode);
+  r.bitrate_kbps = s.integer("bitrate_kbps", r.bitrate_kbps, recording::kMinBitrateKbps, recording::kMaxBitrateKbps);
+  r.keyframe_interval_s = s.number("keyframe_interval_s", r.keyframe_interval_s,
+                                   between(recording::kMinKeyframeIntervalS, recording::kMaxKeyframeIntervalS));
+  r.encoder = s.string("encoder", r.encoder);
+  d.enabled = s.boolean("enabled", d.enabled);
+  d.directory = s.string("directory", d.directory);
+  d.split_mb = s.number("split_mb", d.split_mb, between(1.0, 1'000'000.0));
+  d.min_free_mb = s.number("min_free_mb", d.min_free_mb, between(0.0, 1'000'000.0));
+  d.queue_frames = s.integer("queue_frames", d.queue_frames, 1, 64);
   s.finish();
-  if (const auto e = daemon::validate(r)) s.fail(e->key, s.node(e->key.c_str()), e->message);
-  std::filesystem::path p(r.directory);
-  if (!r.directory.empty() && p.is_relative() && !ctx.base_dir.empty())
-    r.directory = (std::filesystem::path(ctx.base_dir) / p).string();
+  if (const auto e = recording::validate(r)) s.fail(e->key, s.node(e->key.c_str()), e->message);
+  if (const auto e = daemon::validate(d)) s.fail(e->key, s.node(e->key.c_str()), e->message);
+  std::filesystem::path p(d.directory);
+  if (!d.directory.empty() && p.is_relative() && !ctx.base_dir.empty())
+    d.directory = (std::filesystem::path(ctx.base_dir) / p).string();
 }
 
 void apply_overrides(Context& ctx, toml::table& root, const std::vector<Override>& overrides) {
@@ -680,7 +689,7 @@ Config from_table(Context& ctx, toml::table& root, const std::vector<Override>& 
   read_capture(ctx, root, cfg.camera.intrinsics, cfg.capture);
   read_daemon(ctx, root, cfg.daemon);
   read_logging(ctx, root, cfg.logging);
-  read_recording(ctx, root, cfg.recording);
+  read_recording(ctx, root, cfg.recording, cfg.recorder);
   return cfg;
 }
 

@@ -104,8 +104,8 @@ constexpr Fixed kNeedRestart[] = {
     {"outputs.nmea", "rtscts"},    {"outputs.mavlink", "enabled"}, {"outputs.mavlink", "device"},
     {"outputs.mavlink", "baud"},   {"outputs.mavlink", "rtscts"}, {"outputs.mavlink", "system_id"},
     {"outputs.mavlink", "component_id"}, {"outputs.mavlink", "fc_system_id"}, {"outputs.mavlink", "fc_component_id"},
-    {"daemon", "file_clock"},      {"daemon", "ready_timeout_s"}, {"recording", "enabled"},
-    {"recording", "directory"},    {"recording", "queue_frames"},
+    {"daemon", "file_clock"},      {"daemon", "ready_timeout_s"},
+    {"recording", nullptr},  // the recorder's format and limits are set when it starts
 };
 
 toml::table* table_at(toml::table& root, std::string_view dotted) {
@@ -290,16 +290,17 @@ int run_daemon(const DaemonOptions& options) {
                 std::string(capture::to_string(cfg.capture.source)) + " " + cfg.capture.device_or_default() +
                 "; NMEA " + (cfg.outputs.nmea ? cfg.outputs.nmea_port.device : "off") + "; MAVLink " +
                 (cfg.outputs.mavlink ? cfg.outputs.mavlink_port.device : "off") + "; recording " +
-                (cfg.recording.enabled ? cfg.recording.directory : "off") +
+                (cfg.recorder.enabled ? cfg.recorder.directory + " (" + recording::to_string(cfg.recording.mode) + ")" : "off") +
                 (notify.active() ? "; systemd notify" : "") +
                 (notify.watchdog() ? ", watchdog " + std::to_string(notify.watchdog()->count() / 1000) + " ms" : ""));
   if (std::getenv("NOTIFY_SOCKET") != nullptr && !Notifier::supported())
     log.write(LogCategory::daemon, LogLevel::warning, "NOTIFY_SOCKET is set but this build has no libsystemd: no READY=1");
 
   std::unique_ptr<Recorder> recorder;
-  if (cfg.recording.enabled) {
+  if (cfg.recorder.enabled) {
     Recorder::Setup setup;
-    setup.params = cfg.recording;
+    setup.params = cfg.recorder;
+    setup.format = cfg.recording;
     setup.width_px = cfg.capture.width_px;
     setup.height_px = cfg.capture.height_px;
     setup.fps = cfg.capture.fps > 0.0 ? cfg.capture.fps : 30.0;

@@ -9,7 +9,8 @@ namespace fs = std::filesystem;
 
 PartWriter::PartWriter(const std::string& dir, const Geometry& g, const std::string& config_toml) : dir_(dir) {
   recording::RecordingWriterOptions o;
-  o.format = recording::VideoFormat::ffv1_mkv;
+  o.format = g.format.mode;
+  o.encoder = g.format.encoder_options();
   o.width_px = g.width_px;
   o.height_px = g.height_px;
   o.fps = g.fps;
@@ -28,8 +29,8 @@ PartWriter::~PartWriter() {
   }
 }
 
-void PartWriter::frame(const cv::Mat& grey, const recording::FrameRow& row, const cv::Rect& /*search_region*/) {
-  writer_->write_frame(grey, row);
+void PartWriter::frame(const cv::Mat& grey, const recording::FrameRow& row, const cv::Rect& search_region) {
+  writer_->write_frame(grey, row, search_region);
 }
 
 void PartWriter::telemetry(const runloop::FedSample& s) {
@@ -43,7 +44,7 @@ void PartWriter::fix(const Fix& f) { fixes_->write(f); }
 
 std::uint64_t PartWriter::video_bytes() const {
   std::error_code ec;
-  const auto n = fs::file_size(fs::path(dir_) / recording::RecordingLayout::video_mkv, ec);
+  const auto n = fs::file_size(fs::path(dir_) / recording::frames_file_name(writer_->mode()), ec);
   return ec ? 0 : n;
 }
 

@@ -13,6 +13,7 @@
 
 #include "tvp/core/fix.hpp"
 #include "tvp/recording/files.hpp"
+#include "tvp/recording/params.hpp"
 #include "tvp/recording/recording.hpp"
 #include "tvp/runloop/run_loop.hpp"
 
@@ -23,19 +24,20 @@ class PartWriter {
   struct Geometry {
     int width_px = 0;
     int height_px = 0;
-    double fps = 30.0;  ///< container metadata only
+    double fps = 30.0;  ///< container metadata (and lossy rate control)
+    recording::RecordingParams format;  ///< the recording mode and its encoder settings
   };
   /// Creates dir (must not hold a recording) with config.toml = config_toml. Throws
   /// recording::CsvError (or std::exception) naming the file.
   PartWriter(const std::string& dir, const Geometry& geometry, const std::string& config_toml);
   ~PartWriter();
 
-  /// search_region: the detector's region this frame (for the search-region recording mode;
-  /// the FFV1 writer records the whole frame).
+  /// search_region: the detector's region this frame (the search-region mode stores it;
+  /// the full-frame modes ignore it).
   void frame(const cv::Mat& grey, const recording::FrameRow& row, const cv::Rect& search_region);
   void telemetry(const runloop::FedSample& sample);
   void fix(const Fix& fix);
-  /// The video file's size so far, bytes.
+  /// The frames file's size so far (video.mkv, regions.tvpr; 0 for a directory of PNGs), bytes.
   [[nodiscard]] std::uint64_t video_bytes() const;
   [[nodiscard]] int frames() const noexcept { return writer_->frames_written(); }
   [[nodiscard]] const std::string& dir() const noexcept { return dir_; }

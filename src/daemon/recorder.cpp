@@ -219,7 +219,7 @@ bool Recorder::open_part(const std::string& reason) {
     std::snprintf(n, sizeof n, "%03d", next_part_);
     const std::string dir = (fs::path(session_dir_) / n).string();
     fs::create_directories(dir);
-    part_ = std::make_unique<PartWriter>(dir, PartWriter::Geometry{setup_.width_px, setup_.height_px, setup_.fps},
+    part_ = std::make_unique<PartWriter>(dir, PartWriter::Geometry{setup_.width_px, setup_.height_px, setup_.fps, setup_.format},
                                          part_config(dir));
     ++next_part_;
     // The telemetry the pipeline holds now, first: the part replays on its own.

@@ -54,7 +54,8 @@ struct RecorderStatus {
 class Recorder {
  public:
   struct Setup {
-    RecordingParams params;
+    RecorderParams params;
+    recording::RecordingParams format;  ///< [recording] mode, bitrate, keyframes, encoder
     int width_px = 0, height_px = 0;
     double fps = 30.0;
     std::string effective_toml;    ///< config.toml of the parts

@@ -39,12 +39,12 @@ TEST(DaemonSections, ShippedFileDocumentsTheDefaults) {
   const daemon::LoggingParams l;
   EXPECT_EQ(c.logging.level, l.level);
   for (std::size_t i = 0; i < l.category.size(); ++i) EXPECT_EQ(c.logging.category[i], l.category[i]) << i;
-  const daemon::RecordingParams r;
-  EXPECT_EQ(c.recording.enabled, r.enabled);
-  EXPECT_EQ(c.recording.directory, r.directory);
-  EXPECT_DOUBLE_EQ(c.recording.split_mb, r.split_mb);
-  EXPECT_DOUBLE_EQ(c.recording.min_free_mb, r.min_free_mb);
-  EXPECT_EQ(c.recording.queue_frames, r.queue_frames);
+  const daemon::RecorderParams r;
+  EXPECT_EQ(c.recorder.enabled, r.enabled);
+  EXPECT_EQ(c.recorder.directory, r.directory);
+  EXPECT_DOUBLE_EQ(c.recorder.split_mb, r.split_mb);
+  EXPECT_DOUBLE_EQ(c.recorder.min_free_mb, r.min_free_mb);
+  EXPECT_EQ(c.recorder.queue_frames, r.queue_frames);
 }
 
 TEST(DaemonSections, ErrorsNameFileLineAndKey) {
@@ -69,7 +69,7 @@ TEST(DaemonSections, LevelsPerCategoryAndRelativeDirectory) {
   EXPECT_EQ(c.logging.level_of(daemon::LogCategory::fc), daemon::LogLevel::debug);
   EXPECT_EQ(c.logging.level_of(daemon::LogCategory::capture), daemon::LogLevel::warning);
   EXPECT_EQ(c.logging.level_of(daemon::LogCategory::daemon), daemon::LogLevel::warning);
-  EXPECT_EQ(c.recording.directory, "/etc/tvp/rec");
+  EXPECT_EQ(c.recorder.directory, "/etc/tvp/rec");
   EXPECT_EQ(c.daemon.file_clock, daemon::FileClock::fc);
 }
 
@@ -106,7 +106,7 @@ TEST(EffectiveToml, EveryKeyWithTheFilesValuesAndLoadsBackTheSame) {
   EXPECT_EQ(b.outputs.nmea_config.rate_hz, a.outputs.nmea_config.rate_hz);
   EXPECT_EQ(b.detector.reach_tiles, a.detector.reach_tiles);
   EXPECT_EQ(b.camera.intrinsics.distortion.k1, a.camera.intrinsics.distortion.k1);
-  EXPECT_EQ(b.recording.enabled, a.recording.enabled);
+  EXPECT_EQ(b.recorder.enabled, a.recorder.enabled);
   // Loading the effective text again changes nothing: it is a fixed point.
   EXPECT_EQ(effective_toml(eff, "effective", "/base"), effective_toml(eff, "effective", "/base"));
   const std::string eff2 = effective_toml(eff, "t.toml", "/base", sets);

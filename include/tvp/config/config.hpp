@@ -15,6 +15,7 @@
 
 #include "tvp/capture/params.hpp"
 #include "tvp/daemon/params.hpp"
+#include "tvp/recording/params.hpp"
 #include "tvp/detector/detector.hpp"
 #include "tvp/geometry/attitude.hpp"
 #include "tvp/geometry/camera.hpp"
@@ -135,11 +136,15 @@ struct Config {
   /// when the section leaves them 0) and agree with [camera]; a relative file-source
   /// device is resolved against the config file's folder.
   capture::CaptureParams capture;
-  /// [daemon], [logging], [recording]: the on-board daemon (tvpd). A relative recording
-  /// directory is resolved against the config file's folder.
+  /// [daemon], [logging]: the on-board daemon (tvpd).
   daemon::DaemonParams daemon;
   daemon::LoggingParams logging;
-  daemon::RecordingParams recording;
+  /// [recording]: the format the daemon records its frames in (tvp/recording/params.hpp)
+  /// and, in `recorder`, the daemon's own keys of the same section (enabled, directory,
+  /// split, free space; tvp/daemon/params.hpp). A relative directory is resolved against
+  /// the config file's folder.
+  recording::RecordingParams recording;
+  daemon::RecorderParams recorder;
 };
 
 /// One `--set section.key=value` override; value is parsed as a TOML value

@@ -88,8 +88,8 @@ struct LoggingParams {
   LogLevel level_of(LogCategory c) const noexcept { return category[static_cast<std::size_t>(c)].value_or(level); }
 };
 
-/// [recording]
-struct RecordingParams {
+/// [recording], the daemon's keys (the format's are tvp/recording/params.hpp)
+struct RecorderParams {
   bool enabled = false;
   /// Sessions are created under it (one directory each); relative to the config file.
   std::string directory = "/var/lib/tvp/recordings";
@@ -104,7 +104,7 @@ struct RecordingParams {
   int queue_frames = 4;
 };
 
-inline std::optional<ParamError> validate(const RecordingParams& p) {
+inline std::optional<ParamError> validate(const RecorderParams& p) {
   if (p.enabled && p.directory.empty()) return ParamError{"directory", "must name a directory when enabled = true"};
   if (!(p.split_mb >= 1.0 && p.split_mb <= 1'000'000.0)) return ParamError{"split_mb", "expected [1, 1000000] MB"};
   if (!(p.min_free_mb >= 0.0 && p.min_free_mb <= 1'000'000.0))
