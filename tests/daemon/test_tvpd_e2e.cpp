@@ -188,7 +188,10 @@ TEST(Tvpd, EndToEndWithTheFcSimulatorAndGpsd) {
   std::istringstream tpvs(slurp(d.path() / "tpv.jsonl"));
   for (std::string line; std::getline(tpvs, line);) {
     const auto j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_discarded() || j.value("class", "") != "TPV" || j.value("mode", 0) != 3 || !j.contains("time")) continue;
+    // gpsd may report mode 3 before a cycle's position (a TPV with the time only).
+    if (j.is_discarded() || j.value("class", "") != "TPV" || j.value("mode", 0) != 3 || !j.contains("time") ||
+        !j.contains("lat") || !j.contains("lon"))
+      continue;
     // "2024-06-01T10:00:01.030Z" → centiseconds of UTC
     std::tm tm{};
     const std::string ts = j["time"];
