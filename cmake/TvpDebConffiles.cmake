@@ -1,4 +1,4 @@
-# CPack pre-build script (cmake/TvpPackaging.cmake): every regular file the install()
+# CPack pre-build script (cmake/TvpPackaging.cmake). Every regular file the install()
 # rules put under /etc becomes a dpkg conffile (Debian policy 10.7.2), so an operator's
 # edited /etc/tvp/tvpd.toml survives upgrades. Runs after the staging install, before the
 # package is assembled.
@@ -11,4 +11,33 @@ if(_etc_files)
   set(_conffiles "${CPACK_TOPLEVEL_DIRECTORY}/conffiles")
   file(WRITE "${_conffiles}" "${_lines}\n")
   list(APPEND CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA "${_conffiles}")
+endif()
+
+# The maintainer script for what systemd needs (as dh_installsysusers and
+# dh_installsystemd write it): the users of every sysusers.d entry exist before a unit
+# runs as them, and systemd rereads its units. Only at configure; a board without systemd
+# gets a warning, not a failed install.
+file(GLOB _sysusers LIST_DIRECTORIES false RELATIVE "${CPACK_TEMPORARY_INSTALL_DIRECTORY}"
+  "${CPACK_TEMPORARY_INSTALL_DIRECTORY}/usr/lib/sysusers.d/*.conf")
+file(GLOB _units LIST_DIRECTORIES false "${CPACK_TEMPORARY_INSTALL_DIRECTORY}/usr/lib/systemd/system/*")
+if(_sysusers OR _units)
+  set(_postinst "#!/bin/sh\nset -e\nif [ \"$1\" = configure ]; then\n")
+  foreach(_f IN LISTS _sysusers)
+    get_filename_component(_name "${_f}" NAME)
+    string(APPEND _postinst
+      "  if command -v systemd-sysusers >/dev/null 2>&1; then\n"
+      "    systemd-sysusers ${_name}\n"
+      "  else\n"
+      "    echo \"tvp: systemd-sysusers not found; create the users of /${_f} by hand\" >&2\n"
+      "  fi\n")
+  endforeach()
+  if(_units)
+    string(APPEND _postinst "  if [ -d /run/systemd/system ]; then systemctl daemon-reload; fi\n")
+  endif()
+  string(APPEND _postinst "fi\nexit 0\n")
+  set(_postinst_file "${CPACK_TOPLEVEL_DIRECTORY}/postinst")
+  file(WRITE "${_postinst_file}" "${_postinst}")
+  file(CHMOD "${_postinst_file}" PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+    WORLD_READ WORLD_EXECUTE)
+  list(APPEND CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA "${_postinst_file}")
 endif()
