@@ -142,6 +142,9 @@ class LinkedPty {
     char name[128];
     if (::openpty(&master_, &slave, name, nullptr, nullptr) != 0) throw std::runtime_error("openpty");
     ::close(slave);
+    // Not inherited by the processes a test starts (tvpd among them): closing it must hang
+    // the line up, as an unplugged adapter does.
+    ::fcntl(master_, F_SETFD, FD_CLOEXEC);
     std::error_code ec;
     fs::remove(link_, ec);
     fs::create_symlink(name, link_);

@@ -7,6 +7,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/un.h>
 
 #include <cmath>
 #include <set>
@@ -284,6 +285,226 @@ TEST(Tvpd, EndToEndWithTheFcSimulatorAndGpsd) {
   // --- the exit summary -------------------------------------------------------------------
   EXPECT_NE(log.find("latency exposure -> serial"), std::string::npos) << log;
   EXPECT_NE(log.find("<5>daemon: ready:"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace tvp::test
+
+namespace tvp::test {
+namespace {
+
+/// systemd's side of sd_notify(3): a datagram socket that keeps every message.
+class NotifySocket {
+ public:
+  explicit NotifySocket(std::string path) : path_(std::move(path)) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path_.c_str());
+    bound_ = ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    reader_ = std::thread([this] {
+      char b[4096];
+      while (!stop_) {
+        pollfd p{fd_, POLLIN, 0};
+        if (::poll(&p, 1, 20) <= 0) continue;
+        const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+        if (n <= 0) continue;
+        std::lock_guard lock(mutex_);
+        messages_.emplace_back(std::chrono::steady_clock::now(), std::string(b, static_cast<std::size_t>(n)));
+      }
+    });
+  }
+  ~NotifySocket() {
+    stop_ = true;
+    reader_.join();
+    ::close(fd_);
+  }
+  [[nodiscard]] bool bound() const { return bound_; }
+  [[nodiscard]] const std::string& path() const { return path_; }
+  /// Every assignment received (one message may hold several lines), with its arrival.
+  [[nodiscard]] std::vector<std::pair<std::chrono::steady_clock::time_point, std::string>> lines() const {
+    std::lock_guard lock(mutex_);
+    std::vector<std::pair<std::chrono::steady_clock::time_point, std::string>> out;
+    for (const auto& [t, m] : messages_) {
+      std::istringstream in(m);
+      for (std::string l; std::getline(in, l);) out.emplace_back(t, l);
+    }
+    return out;
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  bool bound_ = false;
+  std::atomic<bool> stop_{false};
+  mutable std::mutex mutex_;
+  std::vector<std::pair<std::chrono::steady_clock::time_point, std::string>> messages_;
+  std::thread reader_;
+};
+
+/// The UTC seconds of day of every GGA in an NMEA byte stream, in order.
+std::vector<double> gga_times_s(const std::string& nmea) {
+  std::vector<double> out;
+  std::istringstream in(nmea);
+  for (std::string line; std::getline(in, line);) {
+    const auto at = line.find("GGA,");
+    if (at == std::string::npos || line.size() < at + 13) continue;
+    const std::string hhmmss = line.substr(at + 4, line.find(',', at + 4) - (at + 4));
+    if (hhmmss.size() < 6) continue;
+    out.push_back(std::stod(hhmmss.substr(0, 2)) * 3600 + std::stod(hhmmss.substr(2, 2)) * 60 + std::stod(hhmmss.substr(4)));
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// One real-time run of ~7 s with everything that goes wrong in the field, in turn:
+//   systemd's notification socket (READY, WATCHDOG while frames are processed, STATUS,
+//   RELOADING around a SIGHUP, STOPPING); a SIGHUP with a broken file (refused, the running
+//   configuration stays, named by file:line:key) and one with a good file (NMEA at 10 Hz
+//   instead of 5 from then on); the NMEA port unplugged for 0.8 s and plugged back in (tvpd
+//   reopens it by itself); the FC's telemetry stopping for 2 s (no valid fix for any frame
+//   exposed in the gap beyond [smoothing] hold_s, one STATUSTEXT to the FC, valid fixes
+//   again afterwards).
+TEST(Tvpd, SystemdProtocolReloadUnplugAndTelemetryGap) {
+  const Tools& t = tools();
+  if (t.socat.empty()) GTEST_SKIP() << "socat not installed";
+  const fs::path rec = flight();
+  TempDir d("tvpd-faults");
+  SocatPair mav(t.socat, d / "mav", d / "mav-fc", d.path());
+  auto nmea = std::make_unique<LinkedPty>(d / "gps");
+  NotifySocket notify(d / "notify.sock");
+  ASSERT_TRUE(notify.bound());
+
+  const std::string good = base_config(rec, d / "gps", d / "mav", d.path() / "rec");
+  write_text(d.path() / "tvpd.toml", good);
+  const double lead = lead_s(rec);
+  // The FC's telemetry stops 3.8 s into tvpd's run, for 2 s (the simulator counts from its start).
+  const double gap_start_s = lead + 3.8, gap_s = 2.0;
+  Proc sim({t.python, t.fc_sim, "--port", d / "mav-fc", "--recording", rec.string(), "--log", d / "sim.jsonl", "--gap",
+            std::to_string(gap_start_s) + "," + std::to_string(gap_s)},
+           d / "sim.out", d / "sim.err");
+  std::this_thread::sleep_for(std::chrono::duration<double>(lead));
+  const auto t0 = std::chrono::steady_clock::now();
+  Proc tvpd({t.tvpd, "--config", d / "tvpd.toml"}, d / "tvpd.out", d / "tvpd.err",
+            {{"NOTIFY_SOCKET", notify.path()}, {"WATCHDOG_USEC", "1000000"}});
+  ASSERT_TRUE(tvpd.started());
+  const auto at = [&](double s) { std::this_thread::sleep_until(t0 + std::chrono::duration<double>(s)); };
+
+  // SIGHUP with a broken file, then with a good one that changes the NMEA rate.
+  at(1.8);
+  write_text(d.path() / "tvpd.toml", good + "[smoothing]\nstep_h_m = \"abc\"\n");
+  tvpd.signal(SIGHUP);
+  at(2.3);
+  write_text(d.path() / "tvpd.toml",
+             [&] {
+               std::string c = good;
+               c.replace(c.find("baud = 115200\n"), 14, "baud = 115200\nrate_hz = 10\n");
+               return c;
+             }());
+  tvpd.signal(SIGHUP);
+  // The NMEA adapter unplugged and plugged back in.
+  at(3.0);
+  const std::size_t before_unplug = nmea->data().size();
+  nmea.reset();
+  at(3.8);
+  nmea = std::make_unique<LinkedPty>(d / "gps");
+  at(7.2);
+  ASSERT_TRUE(tvpd.running()) << slurp(d.path() / "tvpd.err");
+  tvpd.signal(SIGTERM);
+  const std::optional<int> code = tvpd.wait(5000ms);
+  const auto stopped = std::chrono::steady_clock::now();
+  sim.signal(SIGTERM);
+  sim.wait(5000ms);
+  const std::string log = slurp(d.path() / "tvpd.err");
+  ASSERT_EQ(code, 0) << log;
+  const std::string after_replug = nmea->data();
+  nmea.reset();
+
+  // --- systemd ---------------------------------------------------------------------------
+  const auto lines = notify.lines();
+  std::optional<std::chrono::steady_clock::time_point> ready, stopping;
+  std::size_t watchdogs = 0, reloading = 0, readies = 0;
+  std::string status;
+  for (const auto& [when, l] : lines) {
+    if (l == "READY=1") {
+      ++readies;
+      if (!ready) ready = when;
+    }
+    if (l == "WATCHDOG=1") ++watchdogs;
+    if (l == "RELOADING=1") ++reloading;
+    if (l == "STOPPING=1") stopping = when;
+    if (l.rfind("STATUS=", 0) == 0 && status.empty() && l.find("fps") != std::string::npos) status = l;
+  }
+  ASSERT_TRUE(ready) << log;
+  EXPECT_LT(*ready - t0, 3s) << "READY=1 once frames flow and the FC link is up";
+  EXPECT_EQ(reloading, 2U) << "one RELOADING=1 per SIGHUP";
+  EXPECT_EQ(readies, 3U) << "READY=1 at start and after each reload";
+  // Every 0.5 s (half of WATCHDOG_USEC) over about 7 s while frames are processed.
+  EXPECT_GE(watchdogs, 8U);
+  ASSERT_TRUE(stopping) << "STOPPING=1 on SIGTERM";
+  EXPECT_LE(*stopping, stopped);
+  EXPECT_NE(status.find("FC up"), std::string::npos) << status;
+  EXPECT_NE(status.find("latency p50"), std::string::npos) << status;
+
+  // --- SIGHUP ----------------------------------------------------------------------------
+  EXPECT_NE(log.find("SIGHUP: reload refused, the running configuration stays"), std::string::npos) << log;
+  EXPECT_NE(log.find("tvpd.toml:" ), std::string::npos);
+  EXPECT_NE(log.find("[smoothing] step_h_m"), std::string::npos) << "the refusal names the key: " << log;
+  EXPECT_NE(log.find("reloaded"), std::string::npos) << log;
+  // NMEA at 10 Hz after the reload (the replugged port's stream is entirely after it).
+  std::vector<double> dt;
+  const std::vector<double> tt = gga_times_s(after_replug);
+  for (std::size_t k = 1; k < tt.size(); ++k) dt.push_back(tt[k] - tt[k - 1]);
+  std::printf("NMEA: %zu bytes before the unplug, %zu GGA after the replug, median interval %.3f s\n", before_unplug,
+              tt.size(), median(dt));
+  EXPECT_GT(before_unplug, 0U);
+  ASSERT_GE(tt.size(), 10U) << "NMEA resumes on the replugged port: " << log;
+  EXPECT_NEAR(median(dt), 0.1, 0.02) << "rate_hz = 10 from the reload on";
+  EXPECT_NE(log.find("lost"), std::string::npos) << log;
+
+  // --- the telemetry gap -----------------------------------------------------------------
+  const std::vector<fs::path> parts = parts_under(d.path() / "rec");
+  ASSERT_FALSE(parts.empty()) << log;
+  // The reload started a new part; the gap is in the last one.
+  const recording::TelemetryLog tel = recording::read_telemetry_csv((parts.back() / "telemetry.csv").string());
+  std::int64_t gap_from = 0, gap_to = 0;
+  for (std::size_t k = 1; k < tel.attitude.size(); ++k)
+    if (tel.attitude[k].t_ns - tel.attitude[k - 1].t_ns > gap_to - gap_from) {
+      gap_from = tel.attitude[k - 1].t_ns;
+      gap_to = tel.attitude[k].t_ns;
+    }
+  const double gap_seen_s = static_cast<double>(gap_to - gap_from) * 1e-9;
+  EXPECT_NEAR(gap_seen_s, gap_s, 0.2) << "the telemetry gap in the recording";
+  constexpr std::int64_t kHoldNs = 200'000'000, kFramePeriodNs = 34'000'000;
+  std::size_t in_gap = 0, valid_in_gap = 0, valid_after = 0;
+  for (const fs::path& p : parts)
+    for (const Fix& f : recording::read_fixes_csv((p / "fixes.csv").string())) {
+      // The smoother holds the last output for [smoothing] hold_s (0.2 s) without a
+      // measurement; after that and one frame period, nothing may be valid.
+      if (f.t_ns > gap_from + kHoldNs + kFramePeriodNs && f.t_ns < gap_to) {
+        ++in_gap;
+        valid_in_gap += f.valid ? 1 : 0;
+      }
+      if (f.t_ns > gap_to) valid_after += f.valid ? 1 : 0;
+    }
+  std::printf("telemetry gap %.2f s: %zu fixes in it after the hold (%zu valid), %zu valid after it\n", gap_seen_s, in_gap,
+              valid_in_gap, valid_after);
+  EXPECT_GE(in_gap, 40U) << "frames go on during the gap";
+  EXPECT_EQ(valid_in_gap, 0U) << "no fix is valid without telemetry, beyond the hold";
+  EXPECT_GE(valid_after, 15U) << "and it recovers by itself";
+  std::size_t stale_texts = 0, back_texts = 0;
+  for (const auto& e : json_lines(d.path() / "sim.jsonl")) {
+    if (e["event"] != "STATUSTEXT") continue;
+    stale_texts += e["text"] == "tvp: FC telemetry stale, no fix";
+    back_texts += e["text"] == "tvp: FC telemetry back";
+  }
+  EXPECT_EQ(stale_texts, 1U) << "STATUSTEXT once per event";
+  EXPECT_EQ(back_texts, 1U);
 }
 
 }  // namespace
