@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """tvp-fc-sim: a flight controller on a serial line, for a bench without an FC and for the
-daemon's end-to-end tests (tools/tvp-fc-sim/README.md).
+daemon's end-to-end tests (src/daemon/README.md, "Bench").
 
 It speaks MAVLink 2 (pymavlink, the reference implementation) like ArduPilot or PX4 towards
 tvpd's telemetry port:
