@@ -150,7 +150,9 @@ TEST(Log, ABlockedOutputNeverBlocksTheWriters) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::string line(200, 'x');
     for (int i = 0; i < 5000; ++i) log.write(LogCategory::fc, LogLevel::warning, line);
-    EXPECT_LT(std::chrono::steady_clock::now() - t0, 500ms) << "5000 writes against a blocked output";
+    // Blocking would never return (nobody reads the pipe yet); the bound is loose enough
+    // for emulation (qemu-user) on a loaded machine: this is not a speed test.
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, 5000ms) << "5000 writes against a blocked output";
     EXPECT_GT(log.dropped(), 0U);
     EXPECT_FALSE(log.enabled(LogCategory::fc, LogLevel::debug));
     // Drain the pipe: the writer catches up and reports the drops.
