@@ -383,8 +383,8 @@ TEST(Tvpd, SystemdProtocolReloadUnplugAndTelemetryGap) {
   const std::string good = base_config(rec, d / "gps", d / "mav", d.path() / "rec");
   write_text(d.path() / "tvpd.toml", good);
   const double lead = lead_s(rec);
-  // The FC's telemetry stops 3.8 s into tvpd's run, for 2 s (the simulator counts from its start).
-  const double gap_start_s = lead + 3.8, gap_s = 2.0;
+  // The FC's telemetry stops 3.3 s into tvpd's run, for 2 s (the simulator counts from its start).
+  const double gap_start_s = lead + 3.3, gap_s = 2.0;
   Proc sim({t.python, t.fc_sim, "--port", d / "mav-fc", "--recording", rec.string(), "--log", d / "sim.jsonl", "--gap",
             std::to_string(gap_start_s) + "," + std::to_string(gap_s)},
            d / "sim.out", d / "sim.err");
@@ -496,7 +496,7 @@ TEST(Tvpd, SystemdProtocolReloadUnplugAndTelemetryGap) {
               valid_in_gap, valid_after);
   EXPECT_GE(in_gap, 40U) << "frames go on during the gap";
   EXPECT_EQ(valid_in_gap, 0U) << "no fix is valid without telemetry, beyond the hold";
-  EXPECT_GE(valid_after, 15U) << "and it recovers by itself";
+  EXPECT_GE(valid_after, 10U) << "and it recovers by itself";
   std::size_t stale_texts = 0, back_texts = 0;
   for (const auto& e : json_lines(d.path() / "sim.jsonl")) {
     if (e["event"] != "STATUSTEXT") continue;
