@@ -438,7 +438,7 @@ TEST(Tvpd, SystemdProtocolReloadUnplugAndTelemetryGap) {
     if (l == "WATCHDOG=1") ++watchdogs;
     if (l == "RELOADING=1") ++reloading;
     if (l == "STOPPING=1") stopping = when;
-    if (l.rfind("STATUS=", 0) == 0 && status.empty() && l.find("fps") != std::string::npos) status = l;
+    if (l.rfind("STATUS=", 0) == 0) status = l;  // the last one: running, not starting
   }
   ASSERT_TRUE(ready) << log;
   EXPECT_LT(*ready - t0, 3s) << "READY=1 once frames flow and the FC link is up";
