@@ -28,10 +28,10 @@ include(TvpDependencies)
 add_subdirectory(src)
 add_subdirectory(tools)
 add_subdirectory(config)
-add_subdirectory(bench)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)
+  add_subdirectory(bench)  # benchmarks and evaluation programs (share tests/common)
 endif()
 
 include(TvpPackaging)

@@ -217,13 +217,21 @@ std::optional<std::string> daemon_config_problem(const config::Config& cfg) {
   return std::nullopt;
 }
 
+std::string effective_toml(const config::Config& cfg) {
+  return "# The effective configuration of " + (cfg.path.empty() ? std::string("the defaults") : cfg.path) +
+         ": every key, the file's values and --set overrides in place of the defaults.\n"
+         "# Key by key documentation: config/tvpd.toml.\n\n" +
+         config::to_toml(cfg, config::section_names());
+}
+
 LoadedConfig load_daemon_config(const DaemonOptions& o) {
   const std::string text = read_text(o.config_path);
   const std::string base = fs::path(o.config_path).parent_path().string();
-  const config::Config user = config::load_string(text, o.config_path, base, o.overrides);  // errors name its lines
+  config::Config user = config::load_string(text, o.config_path, base, o.overrides);  // errors name its lines
+  user.path = o.config_path;
   if (const auto p = daemon_config_problem(user)) throw config::ConfigError(o.config_path + ": " + *p);
   LoadedConfig l;
-  l.effective_toml = config::effective_toml(text, o.config_path, base, o.overrides);
+  l.effective_toml = effective_toml(user);
   l.config = config::load_string(l.effective_toml, o.config_path, base);
   l.config.path = o.config_path;
   return l;

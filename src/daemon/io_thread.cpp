@@ -68,7 +68,7 @@ int make_timerfd() {
 fc::SessionConfig session_config(const config::Config& cfg) {
   fc::SessionConfig c;
   c.outputs = cfg.outputs;
-  c.origin = config::to_origin(cfg);
+  c.origin = cfg.survey.origin();
   c.telemetry_stale_ns = static_cast<std::int64_t>(cfg.daemon.telemetry_stale_ms * 1e6);
   c.statustext = cfg.daemon.statustext;
   return c;

@@ -15,6 +15,8 @@
 
 #include <common/mavlink.h>
 
+#include "tvp/core/rotation.hpp"
+
 namespace tvp::link {
 
 static_assert(kMavlinkMaxFrameBytes == MAVLINK_MAX_PACKET_LEN);
@@ -46,32 +48,9 @@ std::uint16_t yaw_cdeg(double yaw_rad) noexcept {
   return static_cast<std::uint16_t>(cd <= 0 || cd >= 36000 ? 36000 : cd);
 }
 
-Eigen::Matrix3d r_nb(double roll, double pitch, double yaw) {
-  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
-}
-
 }  // namespace
 
-void validate(const MavlinkConfig& c) {
-  auto fail = [](const std::string& key, const std::string& why) {
-    throw std::invalid_argument("outputs.mavlink." + key + ": " + why);
-  };
-  if (c.system_id == 0) fail("system_id", "must be 1–255");
-  if (c.component_id == 0) fail("component_id", "must be 1–255");
-  if (c.fc_system_id == 0) fail("fc_system_id", "must be 1–255");
-  for (auto [key, rate] : {std::pair{"heartbeat_rate_hz", c.heartbeat_rate_hz}, {"gps_input_rate_hz", c.gps_input_rate_hz},
-                           {"vision_position_rate_hz", c.vision_position_rate_hz},
-                           {"landing_target_rate_hz", c.landing_target_rate_hz}}) {
-    if (!(rate > 0.0 && rate <= 100.0)) fail(key, "must be in (0, 100] Hz, got " + std::to_string(rate));
-  }
-  if (c.satellites < 0 || c.satellites > 255) fail("satellites", "must be 0–255");
-  if (!(std::abs(c.geoid_separation_m) < 200.0)) fail("geoid_separation_m", "must be within ±200 m");
-  if (!(c.uere_m > 0.0)) fail("uere_m", "must be > 0");
-  if (c.gps_leap_seconds < 0 || c.gps_leap_seconds > 100) fail("gps_leap_seconds", "must be 0–100");
-  if (!(c.unmeasured_angle_variance_rad2 > 0.0)) fail("unmeasured_angle_variance_rad2", "must be > 0");
-}
+void validate(const MavlinkConfig& c) { check_params(c); }
 
 std::uint32_t message_id(FcStream stream) noexcept {
   switch (stream) {
@@ -221,7 +200,7 @@ std::size_t MavlinkEncoder::vision_position_estimate(const Fix& fix, std::span<s
   TVP_ENCODE(vision_position_estimate, v);
 }
 
-std::size_t MavlinkEncoder::set_gps_global_origin(const GeoPoint& origin, std::int64_t now_mono_ns,
+std::size_t MavlinkEncoder::set_gps_global_origin(const GeodeticPoint& origin, std::int64_t now_mono_ns,
                                                   std::span<std::uint8_t> out) {
   mavlink_set_gps_global_origin_t o{};
   o.target_system = config_.fc_system_id;
@@ -251,7 +230,7 @@ std::size_t MavlinkEncoder::landing_target(const Fix& fix, const AttitudeSample&
     t.y = static_cast<float>(target_local.y());
     t.z = static_cast<float>(target_local.z());
   } else {
-    const Eigen::Vector3d b = r_nb(att.roll_rad, att.pitch_rad, att.yaw_rad).transpose() * target_from_uav_ned;
+    const Eigen::Vector3d b = body_to_ned(att.roll_rad, att.pitch_rad, att.yaw_rad).transpose() * target_from_uav_ned;
     const double distance = b.norm();
     if (!(distance > 0.0) || !(b.z() > 0.0)) return 0;  // target not below the UAV
     t.frame = MAV_FRAME_BODY_FRD;
@@ -261,7 +240,7 @@ std::size_t MavlinkEncoder::landing_target(const Fix& fix, const AttitudeSample&
     t.distance = static_cast<float>(distance);
     // Angles as ArduPilot's companion backend reads them when position_valid is not used:
     // line of sight = (−tan angle_y, tan angle_x, 1) in body FRD (image x = body right,
-    // image y = body backwards for the default down-looking mount, conventions.md).
+    // image y = body backwards for the default down-looking mount, docs/conventions.md).
     t.angle_x = static_cast<float>(std::atan2(b.y(), b.z()));
     t.angle_y = static_cast<float>(std::atan2(-b.x(), b.z()));
   }
@@ -427,7 +406,7 @@ void MavlinkReader::dispatch_message(std::int64_t rx_ns, MavlinkSink& sink) {
       mavlink_attitude_quaternion_t p;
       mavlink_msg_attitude_quaternion_decode(&m, &p);
       const std::int64_t t = map_fc_ns(static_cast<std::int64_t>(p.time_boot_ms) * kNsPerMs, rx_ns);
-      // q1..q4 = w, x, y, z of the body-to-NED rotation; ZYX Tait–Bryan angles (conventions.md)
+      // q1..q4 = w, x, y, z of the body-to-NED rotation; ZYX Tait–Bryan angles (docs/conventions.md)
       const double w = p.q1, x = p.q2, y = p.q3, z = p.q4;
       const double roll = std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
       const double pitch = std::asin(std::clamp(2.0 * (w * y - z * x), -1.0, 1.0));

@@ -154,24 +154,18 @@ bool parse_angle(std::string_view value, std::string_view hemi, int deg_digits, 
 }  // namespace
 
 void validate(const NmeaConfig& c) {
-  auto fail = [](const std::string& key, const std::string& why) {
-    throw std::invalid_argument("outputs.nmea." + key + ": " + why);
-  };
+  check_params(c);
   if (c.talker.size() != 2 || !std::all_of(c.talker.begin(), c.talker.end(), [](char ch) { return ch >= 'A' && ch <= 'Z'; }))
-    fail("talker", "must be two capital letters (GP, GN), got \"" + c.talker + "\"");
-  if (!(c.rate_hz >= 1.0 && c.rate_hz <= 20.0)) fail("rate_hz", "must be 1–20 Hz, got " + std::to_string(c.rate_hz));
-  if (!c.gga) fail("gga", "must be true: PX4 takes the fix type only from GGA and ArduPilot needs GGA for a fix");
-  if (!c.rmc) fail("rmc", "must be true: ArduPilot needs RMC for a fix (and takes the date from it)");
+    throw ParamError("talker", "expected two capital letters (GP, GN), got \"" + c.talker + "\"");
+  // Combinations a flight controller would silently drop (src/link/README.md).
+  if (!c.gga) throw ParamError("gga", "must be true: PX4 takes the fix type only from GGA, ArduPilot needs GGA for a fix");
+  if (!c.rmc) throw ParamError("rmc", "must be true: ArduPilot needs RMC for a fix and takes the date from it");
   if (c.hdt && c.rate_hz < kNmeaMinHdtRateHz)
-    fail("hdt", "needs rate_hz >= 4 (got " + std::to_string(c.rate_hz) +
-                    "): ArduPilot drops the GPS yaw when its last HDT is 300 ms older than a fix, so below 4 Hz "
-                    "one lost HDT loses the heading; raise rate_hz or set hdt = false");
-  if (c.satellites < 0 || c.satellites > 99) fail("satellites", "must be 0–99");
-  if (c.fix_quality < 1 || c.fix_quality > 8) fail("fix_quality", "must be 1–8 (1 = GPS fix)");
-  if (!(std::abs(c.geoid_separation_m) < 200.0)) fail("geoid_separation_m", "must be within ±200 m");
-  if (!(c.uere_m > 0.0)) fail("uere_m", "must be > 0");
-  if (!(c.velocity.tau_s >= 0.0)) fail("velocity.tau_s", "must be ≥ 0");
-  if (!(c.velocity.max_gap_s > 0.0)) fail("velocity.max_gap_s", "must be > 0");
+    throw ParamError("hdt",
+                     "hdt = true needs rate_hz >= 4, got rate_hz = " + number_text(c.rate_hz) +
+                         ": ArduPilot drops the GPS yaw when the last HDT is more than 300 ms older than a fix, so "
+                         "below 4 Hz one lost HDT loses the heading; raise rate_hz or set hdt = false",
+                     {"rate_hz"});
 }
 
 std::size_t NmeaEncoder::worst_case_epoch_bytes(const NmeaConfig& config) {

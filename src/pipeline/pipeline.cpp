@@ -22,8 +22,7 @@ double elapsed_ms(std::chrono::steady_clock::time_point a, std::chrono::steady_c
 
 }  // namespace
 
-SmootherParams smoother_params(const config::Config& cfg) {
-  const config::SmoothingConfig& s = cfg.smoothing;
+SmootherParams smoother_params(const SmoothingConfig& s) {
   SmootherParams p;
   p.step_h_m = s.step_h_m;
   p.step_v_m = s.step_v_m;
@@ -37,26 +36,26 @@ SmootherParams smoother_params(const config::Config& cfg) {
   return p;
 }
 
-TelemetryParams telemetry_params(const config::Config& cfg) {
+TelemetryParams telemetry_params(const TelemetryConfig& telemetry, const HeightConfig& height) {
   TelemetryParams p;
-  p.max_gap_ns = ms_to_ns(cfg.telemetry.max_gap_ms);
-  p.latency_ns = ms_to_ns(cfg.telemetry.latency_ms);
-  p.baro_stale_ns = ms_to_ns(cfg.height.baro_stale_ms);
-  p.attitude_mode = cfg.telemetry.attitude_mode == "latest" ? AttitudeMode::latest : AttitudeMode::interpolate;
+  p.max_gap_ns = ms_to_ns(telemetry.max_gap_ms);
+  p.latency_ns = ms_to_ns(telemetry.latency_ms);
+  p.baro_stale_ns = ms_to_ns(height.baro_stale_ms);
+  p.attitude_mode = telemetry.attitude_mode;
   return p;
 }
 
-Pipeline::Pipeline(const config::Config& cfg)
+Pipeline::Pipeline(const PipelineConfig& cfg)
     : cfg_(cfg),
-      camera_(config::to_camera(cfg)),
-      mount_(config::to_mount(cfg)),
-      frame_(config::to_survey_point(cfg)),
-      target_heading_rad_(config::survey_heading_rad(cfg)),
-      sources_(config::to_error_sources(cfg)),
-      vision_yaw_(cfg.telemetry.yaw_source == "vision"),
-      telemetry_(telemetry_params(cfg)),
+      camera_(cfg.camera.intrinsics),
+      mount_(cfg.mount.mount()),
+      frame_(cfg.survey.origin()),
+      target_heading_rad_(cfg.survey.heading_rad()),
+      sources_(cfg.uncertainty.sources()),
+      vision_yaw_(cfg.telemetry.yaw_source == YawSource::vision),
+      telemetry_(telemetry_params(cfg.telemetry, cfg.height)),
       detector_(cfg.target, cfg.detector, camera_.width_px(), camera_.height_px()),
-      smoother_(smoother_params(cfg)) {}
+      smoother_(smoother_params(cfg.smoothing)) {}
 
 void Pipeline::reset() {
   detector_.reset();
@@ -69,7 +68,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   RawMeasurement& raw = result_.raw;
   raw = RawMeasurement{};
   if (!det.found) {
-    raw.status = FixStatus::no_target;
+    raw.status = det.frame_ok ? FixStatus::no_target : FixStatus::bad_frame;
     return;
   }
   if (att.status != FixStatus::ok) {
@@ -79,7 +78,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   geometry::Attitude a = att.attitude;
   // The target's angle gives the heading from roll and pitch alone (§3.2.6); with
   // yaw_source = vision it also replaces the compass in the ray rotation.
-  raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.center_px, det.angle_rad, target_heading_rad_);
+  raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.centre_px, det.angle_rad, target_heading_rad_);
   raw.yaw_valid = std::isfinite(raw.yaw_rad);
   raw.sigma_yaw_rad = std::hypot(cfg_.uncertainty.target_angle_deg_px / std::max(det.size_px, 1.0),
                                  cfg_.uncertainty.mount_deg) *
@@ -90,7 +89,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   // relative error of σ_size / size — better below ~40 m with the default target.
   std::optional<double> vision_h;
   if (det.size_px >= cfg_.height.vision_min_size_px) {
-    vision_h = geometry::vision_height(camera_, mount_, a, det.center_px, det.size_px,
+    vision_h = geometry::vision_height(camera_, mount_, a, det.centre_px, det.size_px,
                                        target::side_m(cfg_.target, det.target));
   }
   double sigma_height_m = 0.0;
@@ -108,7 +107,7 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
     return;
   }
 
-  const geometry::LocateInput in{det.center_px, a, raw.height_m};
+  const geometry::LocateInput in{det.centre_px, a, raw.height_m};
   const auto loc = geometry::locate(camera_, mount_, in);
   if (!loc) {
     raw.status = FixStatus::geometry;

@@ -73,15 +73,18 @@ TEST(DaemonSections, LevelsPerCategoryAndRelativeDirectory) {
   EXPECT_EQ(c.daemon.file_clock, daemon::FileClock::fc);
 }
 
-// The effective configuration holds every documented section and key, with the file's and
-// the overrides' values in place, and loads back to the same configuration.
+// The effective configuration (to_toml of every section: tvpd --check-config, a
+// recording's config.toml) holds every documented section and key, with the file's and the
+// overrides' values in place, and loads back to the same configuration.
 TEST(EffectiveToml, EveryKeyWithTheFilesValuesAndLoadsBackTheSame) {
   const std::string text =
       "[smoothing]\nstep_h_m = 0.123456789012345\n[outputs.nmea]\nrate_hz = 10\n[detector]\nreach_tiles = [2, 4, 8]\n";
-  const std::vector<Override> sets = {Override::parse("recording.enabled=true"), Override::parse("camera.k1=-0.1")};
-  const std::string eff = effective_toml(text, "t.toml", "/base", sets);
+  const std::vector<Override> sets = {Override::parse("recording.enabled=true"), Override::parse("camera.k1=-0.1"),
+                                      Override::parse("logging.fc=debug")};
+  const Config a = load_string(text, "t.toml", "/base", sets);
+  const std::string eff = to_toml(a, section_names());
   const toml::table e = toml::parse(eff);
-  const toml::table d = toml::parse(std::string(default_toml()));
+  const toml::table d = toml::parse(shipped_text());
   // Every section and key of the documented file is there.
   for (auto&& [sec, node] : d) {
     ASSERT_TRUE(e.get(sec.str()) && e.get(sec.str())->is_table()) << sec.str();
@@ -98,31 +101,34 @@ TEST(EffectiveToml, EveryKeyWithTheFilesValuesAndLoadsBackTheSame) {
   EXPECT_EQ(e["outputs"]["nmea"]["rate_hz"].value<double>(), 10.0);
   EXPECT_EQ(e["recording"]["enabled"].value<bool>(), true);
   EXPECT_EQ(e["camera"]["k1"].value<double>(), -0.1);
+  EXPECT_EQ(e["logging"]["fc"].value<std::string>(), "debug");
+  EXPECT_EQ(e["logging"]["capture"].value<std::string>(), "") << "a category without its own level inherits";
   EXPECT_EQ(e["smoothing"]["step_v_m"].value<double>(), 0.4) << "a default fills what the file leaves out";
 
-  const Config a = load_string(text, "t.toml", "/base", sets);
   const Config b = load_string(eff, "effective", "/base");
   EXPECT_EQ(b.smoothing.step_h_m, a.smoothing.step_h_m);
   EXPECT_EQ(b.outputs.nmea_config.rate_hz, a.outputs.nmea_config.rate_hz);
   EXPECT_EQ(b.detector.reach_tiles, a.detector.reach_tiles);
   EXPECT_EQ(b.camera.intrinsics.distortion.k1, a.camera.intrinsics.distortion.k1);
   EXPECT_EQ(b.recorder.enabled, a.recorder.enabled);
+  EXPECT_EQ(b.logging.level_of(daemon::LogCategory::fc), daemon::LogLevel::debug);
   // Loading the effective text again changes nothing: it is a fixed point.
-  EXPECT_EQ(effective_toml(eff, "effective", "/base"), effective_toml(eff, "effective", "/base"));
-  const std::string eff2 = effective_toml(eff, "t.toml", "/base", sets);
-  EXPECT_EQ(eff2, eff);
+  EXPECT_EQ(to_toml(b, section_names()), eff);
+  EXPECT_EQ(to_toml(load_string(eff, "t.toml", "/base", sets), section_names()), eff);
 }
 
 TEST(EffectiveToml, AFileThatDoesNotLoadIsAnErrorNamingItsOwnLine) {
-  try {
-    (void)effective_toml("[smoothing]\n\nstep_h_m = -1\n", "site.toml", "");
-    FAIL();
-  } catch (const ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), "site.toml:3: [smoothing] step_h_m: expected a number > 0, got -1");
-  }
+  EXPECT_EQ(error_of("[smoothing]\n\nstep_h_m = -1\n"), "t.toml:3: [smoothing] step_h_m: expected a number > 0, got -1");
 }
 
-TEST(EffectiveToml, TheBuiltInDefaultsAreTheShippedFile) { EXPECT_EQ(std::string(default_toml()), shipped_text()); }
+// The shipped file documents the defaults: it loads to exactly what the stages' own
+// initialisers give, key by key (the built-in configuration of tvpd --check-config).
+TEST(EffectiveToml, TheShippedFileIsTheDefaults) {
+  const std::vector<std::string> all = section_names();
+  const std::string shipped = shipped_text();
+  for (const std::string& name : all) EXPECT_NE(shipped.find("\n[" + name + "]\n"), std::string::npos) << name;
+  EXPECT_EQ(to_toml(load_file(TVP_SOURCE_DIR "/config/tvpd.toml"), all), to_toml(defaults(), all));
+}
 
 }  // namespace
 }  // namespace tvp::config

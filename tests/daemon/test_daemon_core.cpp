@@ -108,12 +108,12 @@ TEST(Latency, PercentilesFromTheHistogram) {
 }
 
 TEST(Reload, KeysThatNeedARestartKeepTheirRunningValues) {
-  const std::string running = config::effective_toml(
-      "[capture]\nsource = \"file\"\ndevice = \"/rec\"\n[outputs.nmea]\ndevice = \"/dev/ttyS1\"\n", "t", "/");
-  const std::string fresh = config::effective_toml(
+  const std::string running = effective_toml(config::load_string(
+      "[capture]\nsource = \"file\"\ndevice = \"/rec\"\n[outputs.nmea]\ndevice = \"/dev/ttyS1\"\n", "t", "/"));
+  const std::string fresh = effective_toml(config::load_string(
       "[capture]\nsource = \"file\"\ndevice = \"/other\"\n[outputs.nmea]\ndevice = \"/dev/ttyS2\"\nrate_hz = 10\n"
       "[detector]\nmin_score = 0.9\n",
-      "t", "/");
+      "t", "/"));
   std::vector<std::string> kept;
   const std::string applied = apply_live(running, fresh, kept);
   const config::Config c = config::load_string(applied, "applied", "/");

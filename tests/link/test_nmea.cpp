@@ -289,18 +289,24 @@ TEST(NmeaConfigValidation, NamesTheKeys) {
   };
   NmeaConfig cfg;
   cfg.rate_hz = 50;
-  EXPECT_NE(what(cfg).find("outputs.nmea.rate_hz"), std::string::npos);
+  try {
+    validate(cfg);
+    FAIL() << "expected an exception";
+  } catch (const ParamError& e) {
+    EXPECT_EQ(e.key(), "rate_hz");
+    EXPECT_EQ(e.message(), "expected a number in [1, 20], got 50");
+  }
   cfg = {};
   cfg.rate_hz = 3.0;  // HDT below 4 Hz: ArduPilot loses the heading after one lost HDT
-  EXPECT_NE(what(cfg).find("outputs.nmea.hdt: needs rate_hz >= 4"), std::string::npos) << what(cfg);
+  EXPECT_NE(what(cfg).find("hdt: hdt = true needs rate_hz >= 4"), std::string::npos) << what(cfg);
   cfg.hdt = false;
   EXPECT_EQ(what(cfg), "");
   cfg = {};
   cfg.gga = false;
-  EXPECT_NE(what(cfg).find("outputs.nmea.gga"), std::string::npos);
+  EXPECT_EQ(what(cfg).rfind("gga: must be true", 0), 0u) << what(cfg);
   cfg = {};
   cfg.rmc = false;
-  EXPECT_NE(what(cfg).find("outputs.nmea.rmc"), std::string::npos);
+  EXPECT_EQ(what(cfg).rfind("rmc: must be true", 0), 0u) << what(cfg);
   cfg = {};
   cfg.talker = "gp";
   EXPECT_THROW(NmeaEncoder{cfg}, std::invalid_argument);

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
+#include "tvp/config/config.hpp"
 #include "tvp/sim/flight.hpp"
 #include "tvp/sim/renderer.hpp"
 #include "tvp/sim/scene.hpp"
@@ -34,7 +35,7 @@ struct Flight {
 };
 
 Flight hover(const config::Config& cfg, double height_m, double duration_s, bool noise) {
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   sim::ScenarioSpec spec;
   spec.kind = sim::ScenarioKind::hover;
   spec.height_m = height_m;
@@ -52,10 +53,10 @@ Flight hover(const config::Config& cfg, double height_m, double duration_s, bool
 
 TEST(Pipeline, HoverWithExactTelemetryIsAccurate) {
   const config::Config cfg = small_config();
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   const Flight fl = hover(cfg, 60.0, 1.0, false);
-  sim::Renderer renderer(camera, config::to_mount(cfg),
-                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+  sim::Renderer renderer(camera, cfg.mount.mount(),
+                         sim::make_default_scene(cfg.target, cfg.survey.heading_rad(), sim::SceneOptions{}),
                          sim::RenderOptions{});
   Pipeline pipe(cfg);
   for (const auto& a : fl.telemetry.attitude) pipe.push(a);
@@ -88,10 +89,10 @@ TEST(Pipeline, HoverWithExactTelemetryIsAccurate) {
 
 TEST(Pipeline, SteadyStateFramesDoNotAllocate) {
   const config::Config cfg = small_config();
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   const Flight fl = hover(cfg, 40.0, 0.5, true);
-  sim::Renderer renderer(camera, config::to_mount(cfg),
-                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+  sim::Renderer renderer(camera, cfg.mount.mount(),
+                         sim::make_default_scene(cfg.target, cfg.survey.heading_rad(), sim::SceneOptions{}),
                          sim::RenderOptions{});
   std::vector<cv::Mat> frames(fl.frames_ns.size());
   for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -113,10 +114,10 @@ TEST(Pipeline, SteadyStateFramesDoNotAllocate) {
 
 TEST(Pipeline, NoTelemetryGivesTelemetryMissing) {
   const config::Config cfg = small_config();
-  const geometry::CameraModel camera = config::to_camera(cfg);
+  const geometry::CameraModel camera = geometry::CameraModel(cfg.camera.intrinsics);
   const Flight fl = hover(cfg, 30.0, 0.2, false);
-  sim::Renderer renderer(camera, config::to_mount(cfg),
-                         sim::make_default_scene(cfg.target, config::survey_heading_rad(cfg), sim::SceneOptions{}),
+  sim::Renderer renderer(camera, cfg.mount.mount(),
+                         sim::make_default_scene(cfg.target, cfg.survey.heading_rad(), sim::SceneOptions{}),
                          sim::RenderOptions{});
   Pipeline pipe(cfg);
   cv::Mat img;
@@ -129,12 +130,17 @@ TEST(Pipeline, NoTelemetryGivesTelemetryMissing) {
   EXPECT_EQ(r.fix.status, FixStatus::telemetry_missing);
 }
 
-TEST(Pipeline, BlankFramesGiveNoTarget) {
-  const config::Config cfg = small_config();
-  Pipeline pipe(cfg);
+/// Level attitude for the first second and a 50 m barometric height.
+void push_level_hover_telemetry(Pipeline& pipe) {
   pipe.push(AttitudeSample{0, 0, 0, 0});
   pipe.push(AttitudeSample{1'000'000'000, 0, 0, 0});
   pipe.push(HeightSample{0, 50.0});
+}
+
+TEST(Pipeline, BlankFramesGiveNoTarget) {
+  const config::Config cfg = small_config();
+  Pipeline pipe(cfg);
+  push_level_hover_telemetry(pipe);
   cv::Mat grey(360, 640, CV_8UC1, cv::Scalar(90));
   for (int i = 0; i < 5; ++i) {
     const FrameResult& r = pipe.process(grey, 100'000'000 + i * 33'000'000);
@@ -143,16 +149,37 @@ TEST(Pipeline, BlankFramesGiveNoTarget) {
   }
 }
 
+TEST(Pipeline, AFrameOfTheWrongSizeIsABadFrameNotAnException) {
+  const config::Config cfg = small_config();
+  Pipeline pipe(cfg);
+  push_level_hover_telemetry(pipe);
+  const cv::Mat wrong(480, 640, CV_8UC1, cv::Scalar(90)), colour(360, 640, CV_8UC3, cv::Scalar(90));
+  const cv::Mat grey(360, 640, CV_8UC1, cv::Scalar(90));
+  EXPECT_FALSE(pipe.accepts(wrong));
+  EXPECT_FALSE(pipe.accepts(colour));
+  EXPECT_TRUE(pipe.accepts(grey));
+  std::int64_t t = 100'000'000;
+  for (const cv::Mat* bad : {&wrong, &colour}) {
+    const FrameResult& r = pipe.process(*bad, t += 33'000'000);
+    EXPECT_FALSE(r.detection->frame_ok);
+    EXPECT_FALSE(r.fix.valid);
+    EXPECT_EQ(r.fix.status, FixStatus::bad_frame);
+  }
+  const FrameResult& r = pipe.process(grey, t += 33'000'000);
+  EXPECT_TRUE(r.detection->frame_ok);
+  EXPECT_EQ(r.fix.status, FixStatus::no_target);
+}
+
 TEST(Pipeline, ParamsConvertUnits) {
   config::Config cfg = small_config();
   cfg.smoothing.step_yaw_deg = 6.0;
   cfg.smoothing.hold_s = 0.25;
   cfg.telemetry.latency_ms = -3.5;
   cfg.height.baro_stale_ms = 200;
-  const SmootherParams sp = smoother_params(cfg);
+  const SmootherParams sp = smoother_params(cfg.smoothing);
   EXPECT_NEAR(sp.step_yaw_rad, 6.0 * kDeg, 1e-15);
   EXPECT_EQ(sp.hold_ns, 250'000'000);
-  const TelemetryParams tp = telemetry_params(cfg);
+  const TelemetryParams tp = telemetry_params(cfg.telemetry, cfg.height);
   EXPECT_EQ(tp.latency_ns, -3'500'000);
   EXPECT_EQ(tp.baro_stale_ns, 200'000'000);
 }

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "tvp/capture/luma.hpp"
+#include "tvp/core/params.hpp"
 
 namespace tvp::capture {
 
@@ -70,12 +71,46 @@ inline constexpr int kMaxBuffers = 32;
 /// A stall timeout must span this many frame intervals, else a slow frame looks like a stall.
 inline constexpr int kStallMinFrames = 3;
 
-struct ParamError {
-  std::string key;      ///< the [capture] key at fault
-  std::string message;  ///< what is wrong, e.g. "exposure_us 40000 exceeds max_exposure_us 20000"
-};
+/// Longest exposure a key may ask for, µs: 10 s, beyond any video exposure.
+inline constexpr int kMaxExposureKeyUs = 10'000'000;
+/// Largest frame side a key may give, px (a typo guard; the device refuses what it lacks).
+inline constexpr int kMaxFrameSidePx = 100'000;
+/// Largest stall timeout, ms (10 min: longer is no longer a stall watchdog).
+inline constexpr int kMaxStallTimeoutMs = 600'000;
+/// Longest rolling-shutter readout a key may give, µs.
+inline constexpr int kMaxReadoutUs = 1'000'000;
+/// Fastest frame rate a key may ask for, Hz (a typo, 300 for 30, is caught).
+inline constexpr double kMaxFps = 1000.0;
 
-/// nullopt when the parameters are consistent; otherwise the first problem found.
-std::optional<ParamError> validate(const CaptureParams& p);
+inline constexpr Choice<SourceKind> kSourceKindChoices[] = {
+    {"v4l2", SourceKind::v4l2}, {"libcamera", SourceKind::libcamera}, {"file", SourceKind::file}};
+inline constexpr Choice<PixelFormat> kPixelFormatChoices[] = {
+    {"auto", PixelFormat::auto_select}, {"grey", PixelFormat::grey},     {"nv12", PixelFormat::nv12},
+    {"nv16", PixelFormat::nv16},        {"yuv420", PixelFormat::yuv420}, {"yuyv", PixelFormat::yuyv},
+    {"uyvy", PixelFormat::uyvy}};
+inline constexpr Choice<FilePace> kFilePaceChoices[] = {{"realtime", FilePace::realtime}, {"fast", FilePace::fast}};
+
+/// The keys of [capture] with their allowed values (tvp/core/params.hpp); the rules
+/// between keys are validate()'s.
+template <class V>
+void visit_params(V& v, CaptureParams& c) {
+  v.choice("source", c.source, kSourceKindChoices);
+  v.text("device", c.device);
+  v.choice("pixel_format", c.pixel_format, kPixelFormatChoices);
+  v.integer("width_px", c.width_px, IntRange{0, kMaxFrameSidePx});
+  v.integer("height_px", c.height_px, IntRange{0, kMaxFrameSidePx});
+  v.number("fps", c.fps, between(0.0, kMaxFps));
+  v.integer("exposure_us", c.exposure_us, IntRange{0, kMaxExposureKeyUs});
+  v.integer("max_exposure_us", c.max_exposure_us, IntRange{0, kMaxExposureKeyUs});
+  v.number("gain", c.gain, at_least(0.0));
+  v.integer("buffers", c.buffers, IntRange{kMinBuffers, kMaxBuffers});
+  v.integer("stall_timeout_ms", c.stall_timeout_ms, IntRange{1, kMaxStallTimeoutMs});
+  v.integer("readout_us", c.readout_us, IntRange{0, kMaxReadoutUs});
+  v.choice("file_pace", c.file_pace, kFilePaceChoices);
+}
+
+/// Checks one set of parameters as a whole; throws tvp::ParamError naming the [capture]
+/// key at fault, e.g. key "exposure_us", message "40000 exceeds max_exposure_us 20000".
+void validate(const CaptureParams& p);
 
 }  // namespace tvp::capture

@@ -15,8 +15,13 @@ struct DaemonOptions {
   std::vector<config::Override> overrides;
 };
 
+/// The effective configuration as TOML: every section and key (config::to_toml of
+/// config::section_names()), the values cfg holds (the file's and --set's, defaults for the
+/// rest), under a comment naming where it came from. Loaded again it gives the same values.
+std::string effective_toml(const config::Config& cfg);
+
 /// The configuration tvpd runs with: the file (and --set) loaded and checked, then its
-/// effective text (every key, config::effective_toml) loaded again, so that what runs is
+/// effective text (every key, effective_toml) loaded again, so that what runs is
 /// exactly what a recording's config.toml says. Throws config::ConfigError naming file, line
 /// and key, also for what only the daemon needs (a device for every enabled output).
 struct LoadedConfig {

@@ -1,24 +1,19 @@
 #pragma once
 // The daemon's own sections of tvpd.toml (config/tvpd.toml documents every key): [daemon],
-// [logging] and [recording]. Pure values with units in their names; each validate() checks
-// one section as a whole and names the key that is wrong (the config reader adds the file
-// and line). Header-only, so the config library needs no daemon code.
+// [logging] and the daemon's keys of [recording] (the format's are the recording stage's,
+// tvp/recording/params.hpp). Pure values with units in their names, each with its key list
+// (visit_params, tvp/core/params.hpp) and one validate() that throws tvp::ParamError naming
+// the key (the config reader adds the file and line). Header-only and free of hardware
+// headers, so the config library needs no daemon code.
 
-#include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <string_view>
 
-namespace tvp::daemon {
+#include "tvp/core/params.hpp"
 
-/// A problem in one section: the key at fault and what is wrong with it.
-struct ParamError {
-  std::string key;
-  std::string message;
-};
+namespace tvp::daemon {
 
 /// Where a file source's frame times are put on our CLOCK_MONOTONIC ([daemon] file_clock).
 /// A camera stamps its frames on CLOCK_MONOTONIC itself; a recording's frames are on the
@@ -32,7 +27,14 @@ enum class FileClock : std::uint8_t {
   /// telemetry of each frame exactly as it was recorded.
   fc,
 };
-inline std::string_view to_string(FileClock c) noexcept { return c == FileClock::fc ? "fc" : "start"; }
+inline constexpr Choice<FileClock> kFileClockChoices[] = {{"start", FileClock::start}, {"fc", FileClock::fc}};
+inline std::string_view to_string(FileClock c) noexcept { return choice_name(kFileClockChoices, c); }
+
+/// Bounds of the [daemon] keys.
+inline constexpr double kMaxReadyTimeoutS = 600.0;      ///< longer and systemd's start timeout is the limit anyway
+inline constexpr double kMaxTelemetryWaitMs = 1000.0;   ///< a frame older than 1 s is no use to the FC
+inline constexpr double kMaxTargetLostS = 3600.0;
+inline constexpr double kMaxTelemetryStaleMs = 60000.0;
 
 /// [daemon]
 struct DaemonParams {
@@ -54,26 +56,28 @@ struct DaemonParams {
   FileClock file_clock = FileClock::start;
 };
 
-inline std::optional<ParamError> validate(const DaemonParams& p) {
-  if (!(p.ready_timeout_s > 0.0 && p.ready_timeout_s <= 600.0))
-    return ParamError{"ready_timeout_s", "expected (0, 600] s"};
-  if (!(p.telemetry_wait_ms >= 0.0 && p.telemetry_wait_ms <= 1000.0))
-    return ParamError{"telemetry_wait_ms", "expected [0, 1000] ms"};
-  if (!(p.target_lost_s > 0.0 && p.target_lost_s <= 3600.0)) return ParamError{"target_lost_s", "expected (0, 3600] s"};
-  if (!(p.telemetry_stale_ms > 0.0 && p.telemetry_stale_ms <= 60000.0))
-    return ParamError{"telemetry_stale_ms", "expected (0, 60000] ms"};
-  return std::nullopt;
+/// The keys of [daemon] with their allowed values.
+template <class V>
+void visit_params(V& v, DaemonParams& p) {
+  v.number("ready_timeout_s", p.ready_timeout_s, Range{0.0, kMaxReadyTimeoutS, true, false});
+  v.number("telemetry_wait_ms", p.telemetry_wait_ms, between(0.0, kMaxTelemetryWaitMs));
+  v.number("target_lost_s", p.target_lost_s, Range{0.0, kMaxTargetLostS, true, false});
+  v.number("telemetry_stale_ms", p.telemetry_stale_ms, Range{0.0, kMaxTelemetryStaleMs, true, false});
+  v.boolean("statustext", p.statustext);
+  v.choice("file_clock", p.file_clock, kFileClockChoices);
 }
+/// Throws tvp::ParamError naming the [daemon] key at fault.
+inline void validate(const DaemonParams& p) { check_params(p); }
 
 /// Severity of a log line; the sd-daemon priority it is written with (<7> … <3>).
 enum class LogLevel : std::uint8_t { debug, info, notice, warning, error };
 inline constexpr std::array<std::string_view, 5> kLogLevelNames = {"debug", "info", "notice", "warning", "error"};
 inline std::string_view to_string(LogLevel l) noexcept { return kLogLevelNames[static_cast<std::size_t>(l)]; }
-inline std::optional<LogLevel> log_level_from_string(std::string_view s) noexcept {
-  for (std::size_t i = 0; i < kLogLevelNames.size(); ++i)
-    if (kLogLevelNames[i] == s) return static_cast<LogLevel>(i);
-  return std::nullopt;
-}
+inline constexpr Choice<LogLevel> kLogLevelChoices[] = {{"debug", LogLevel::debug},
+                                                        {"info", LogLevel::info},
+                                                        {"notice", LogLevel::notice},
+                                                        {"warning", LogLevel::warning},
+                                                        {"error", LogLevel::error}};
 
 /// Log categories, each with its own level ([logging]).
 enum class LogCategory : std::uint8_t { daemon, capture, detector, fc, serial, recording };
@@ -81,12 +85,37 @@ inline constexpr std::array<std::string_view, 6> kLogCategoryNames = {"daemon", 
                                                                       "fc",     "serial",  "recording"};
 inline std::string_view to_string(LogCategory c) noexcept { return kLogCategoryNames[static_cast<std::size_t>(c)]; }
 
-/// [logging]: level for every category, and per-category overrides (unset = level).
+/// A category's level in [logging]: its own, or (inherit, spelled "") the general level.
+enum class CategoryLevel : std::uint8_t { inherit, debug, info, notice, warning, error };
+inline constexpr Choice<CategoryLevel> kCategoryLevelChoices[] = {{"", CategoryLevel::inherit},
+                                                                  {"debug", CategoryLevel::debug},
+                                                                  {"info", CategoryLevel::info},
+                                                                  {"notice", CategoryLevel::notice},
+                                                                  {"warning", CategoryLevel::warning},
+                                                                  {"error", CategoryLevel::error}};
+
+/// [logging]: level for every category, and per-category overrides (inherit = level).
+/// category[0] (the daemon's own lines) is always `level`: it has no key of its own.
 struct LoggingParams {
   LogLevel level = LogLevel::info;
-  std::array<std::optional<LogLevel>, kLogCategoryNames.size()> category{};
-  LogLevel level_of(LogCategory c) const noexcept { return category[static_cast<std::size_t>(c)].value_or(level); }
+  std::array<CategoryLevel, kLogCategoryNames.size()> category{};
+  LogLevel level_of(LogCategory c) const noexcept {
+    const CategoryLevel l = category[static_cast<std::size_t>(c)];
+    return l == CategoryLevel::inherit ? level : static_cast<LogLevel>(static_cast<std::uint8_t>(l) - 1);
+  }
 };
+
+/// The keys of [logging]: `level`, then one per category but the daemon's ("capture" …).
+template <class V>
+void visit_params(V& v, LoggingParams& p) {
+  v.choice("level", p.level, kLogLevelChoices);
+  for (std::size_t c = 1; c < kLogCategoryNames.size(); ++c) {
+    // The names are literals: data() is NUL-terminated.
+    v.choice(kLogCategoryNames[c].data(), p.category[c], kCategoryLevelChoices);
+  }
+}
+/// Throws tvp::ParamError naming the [logging] key at fault.
+inline void validate(const LoggingParams& p) { check_params(p); }
 
 /// [recording], the daemon's keys (the format's are tvp/recording/params.hpp)
 struct RecorderParams {
@@ -104,13 +133,27 @@ struct RecorderParams {
   int queue_frames = 4;
 };
 
-inline std::optional<ParamError> validate(const RecorderParams& p) {
-  if (p.enabled && p.directory.empty()) return ParamError{"directory", "must name a directory when enabled = true"};
-  if (!(p.split_mb >= 1.0 && p.split_mb <= 1'000'000.0)) return ParamError{"split_mb", "expected [1, 1000000] MB"};
-  if (!(p.min_free_mb >= 0.0 && p.min_free_mb <= 1'000'000.0))
-    return ParamError{"min_free_mb", "expected [0, 1000000] MB"};
-  if (p.queue_frames < 1 || p.queue_frames > 64) return ParamError{"queue_frames", "expected 1 to 64 frames"};
-  return std::nullopt;
+/// Bounds of the recorder's keys.
+inline constexpr double kMinSplitMb = 1.0;
+inline constexpr double kMaxSizeMb = 1'000'000.0;  ///< 1 TB: beyond any board's storage
+inline constexpr int kMaxQueueFrames = 64;        ///< 128 MB at 1080p: more than the board can spare
+
+/// The daemon's keys of [recording] (the section's other keys are recording::visit_params'),
+/// with their allowed values; the rule between keys is validate()'s.
+template <class V>
+void visit_params(V& v, RecorderParams& p) {
+  v.boolean("enabled", p.enabled);
+  v.text("directory", p.directory);
+  v.number("split_mb", p.split_mb, between(kMinSplitMb, kMaxSizeMb));
+  v.number("min_free_mb", p.min_free_mb, between(0.0, kMaxSizeMb));
+  v.integer("queue_frames", p.queue_frames, IntRange{1, kMaxQueueFrames});
+}
+/// Throws tvp::ParamError naming the [recording] key at fault.
+inline void validate(const RecorderParams& p) {
+  check_params(p);
+  if (p.enabled && p.directory.empty()) {
+    throw ParamError("directory", "must name a directory when enabled = true", {"enabled"});
+  }
 }
 
 }  // namespace tvp::daemon

@@ -60,7 +60,7 @@ class EventSink {
 
 struct SessionConfig {
   output::OutputsConfig outputs;
-  link::GeoPoint origin;  ///< the target's surveyed point (SET_GPS_GLOBAL_ORIGIN)
+  GeodeticPoint origin;  ///< the target's surveyed point (SET_GPS_GLOBAL_ORIGIN)
   /// No attitude for this long: stale ([daemon] telemetry_stale_ms), ns.
   std::int64_t telemetry_stale_ns = 500'000'000;
   /// Health changes as STATUSTEXT ([daemon] statustext).

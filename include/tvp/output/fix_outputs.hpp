@@ -38,6 +38,31 @@ struct OutputsConfig {
   link::UtcTimelineConfig utc;
 };
 
+/// Largest utc_slew_ppm: at 10 % the 20 Hz epochs are still 45 ms apart (link/utc_time.hpp).
+inline constexpr double kMaxUtcSlewPpm = 100'000.0;
+
+/// [outputs] utc_* keys, then [outputs.nmea] and [outputs.mavlink]: "enabled", each
+/// stream's own keys and its serial line (device, baud, rtscts).
+template <class V>
+void visit_params(V& v, OutputsConfig& o) {
+  v.number("utc_slew_ppm", o.utc.max_slew_ppm, Range{0.0, kMaxUtcSlewPpm, true, false});
+  v.duration_ms("utc_system_clock_max_error_ms", o.utc.system_clock_max_error_ns, above(0.0));
+  v.section("nmea", [&](auto& n) {
+    n.boolean("enabled", o.nmea);
+    link::visit_params(n, o.nmea_config);
+    serial::visit_params(n, o.nmea_port);
+  });
+  v.section("mavlink", [&](auto& m) {
+    m.boolean("enabled", o.mavlink);
+    link::visit_params(m, o.mavlink_config);
+    serial::visit_params(m, o.mavlink_port);
+  });
+}
+
+/// Throws tvp::ParamError naming the key ("nmea.rate_hz", "mavlink.baud"), including
+/// everything check_lines() finds.
+void validate(const OutputsConfig& config);
+
 /// A configuration the FC would silently drop, with the keys to change.
 struct OutputsProblem {
   std::string section;  ///< "outputs.nmea", "outputs.mavlink"
@@ -82,9 +107,9 @@ class FixOutputs {
  public:
   /// origin: the target's surveyed point, sent once as SET_GPS_GLOBAL_ORIGIN when
   /// VISION_POSITION_ESTIMATE is enabled (the FC's local frame then is the target's).
-  /// Throws std::invalid_argument (naming the outputs.* keys) for invalid settings,
+  /// Throws tvp::ParamError (naming the nmea.* / mavlink.* key) for invalid settings,
   /// including everything check_lines() finds.
-  FixOutputs(const OutputsConfig& config, const link::GeoPoint& origin);
+  FixOutputs(const OutputsConfig& config, const GeodeticPoint& origin);
 
   /// One fix per frame, valid or not. attitude_at_fix: the FC attitude at the fix's exposure
   /// time (LANDING_TARGET in body axes); utc_ns: UTC of the exposure time from the time line
@@ -112,7 +137,7 @@ class FixOutputs {
   void emit_mavlink(std::size_t n, ByteSink* sink);
 
   OutputsConfig config_;
-  link::GeoPoint origin_;
+  GeodeticPoint origin_;
   link::NmeaEncoder nmea_;
   link::MavlinkEncoder mavlink_;
   link::RateGate nmea_gate_;

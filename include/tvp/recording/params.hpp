@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "tvp/core/params.hpp"
 #include "tvp/recording/frames.hpp"
 
 namespace tvp::recording {
@@ -32,13 +33,25 @@ struct RecordingParams {
   EncoderOptions encoder_options() const;
 };
 
-struct ParamError {
-  std::string key;      ///< the [recording] key at fault
-  std::string message;  ///< what is wrong, e.g. "bitrate_kbps 50: expected 100 … 200000"
-};
+inline constexpr Choice<RecordingMode> kRecordingModeChoices[] = {{"region", RecordingMode::regions},
+                                                                  {"ffv1", RecordingMode::ffv1_mkv},
+                                                                  {"h264", RecordingMode::h264_mkv},
+                                                                  {"h265", RecordingMode::h265_mkv},
+                                                                  {"png", RecordingMode::png_sequence}};
+
+/// The keys of [recording] with their allowed values (tvp/core/params.hpp); the rules
+/// between keys are validate()'s.
+template <class V>
+void visit_params(V& v, RecordingParams& r) {
+  v.choice("mode", r.mode, kRecordingModeChoices);
+  v.integer("bitrate_kbps", r.bitrate_kbps, IntRange{kMinBitrateKbps, kMaxBitrateKbps});
+  v.number("keyframe_interval_s", r.keyframe_interval_s, between(kMinKeyframeIntervalS, kMaxKeyframeIntervalS));
+  v.text("encoder", r.encoder);
+}
 
 /// Checks the parameters as a whole (ranges; an encoder name only for the lossy modes, and
-/// one that names an encoder of the mode's codec).
-std::optional<ParamError> validate(const RecordingParams& p);
+/// one that names an encoder of the mode's codec); throws tvp::ParamError naming the
+/// [recording] key at fault.
+void validate(const RecordingParams& p);
 
 }  // namespace tvp::recording

@@ -1,5 +1,5 @@
 #pragma once
-// A recording directory (conventions.md):
+// A recording directory (docs/conventions.md):
 //   video.mkv (FFV1, H.264 or H.265) | regions.tvpr (search regions, regions.hpp)
 //   | frames/000000.png … | video.<any libav-readable>
 //   frames.csv, telemetry.csv, config.toml, [truth.csv], [fixes.csv]

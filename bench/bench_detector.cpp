@@ -1,5 +1,5 @@
 // Detector timings (Google Benchmark, one thread): full-frame search at 1080p and 2160p,
-// tracked sub-region. Frames are synthetic (tests/detector/synth.hpp) with textured ground
+// tracked sub-region. Frames are synthetic (tests/common/synth.hpp) with textured ground
 // and distractors, target 40 px.
 #include <benchmark/benchmark.h>
 
@@ -27,7 +27,7 @@ void BM_FullFrame(benchmark::State& state) {
     match += d.timings.match_ms;
     state.counters["comps"] = d.timings.components;
     state.counters["cands"] = d.timings.candidates;
-    benchmark::DoNotOptimize(d.center_px);
+    benchmark::DoNotOptimize(d.centre_px);
   }
   state.counters["found"] = benchmark::Counter(found, benchmark::Counter::kAvgIterations);
   state.counters["bin_ms"] = benchmark::Counter(bin, benchmark::Counter::kAvgIterations);
@@ -50,7 +50,7 @@ void BM_Tracked(benchmark::State& state) {
     state.counters["cands"] = d.timings.candidates;
     state.counters["dec"] = d.timings.decimation;
     state.counters["region_px"] = d.search_region.area();
-    benchmark::DoNotOptimize(d.center_px);
+    benchmark::DoNotOptimize(d.centre_px);
   }
   state.counters["found"] = benchmark::Counter(found, benchmark::Counter::kAvgIterations);
   state.counters["tracking"] = benchmark::Counter(tracking, benchmark::Counter::kAvgIterations);
