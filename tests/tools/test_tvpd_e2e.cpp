@@ -12,7 +12,7 @@
 #include <cmath>
 #include <set>
 
-#include "bench.hpp"
+#include "tvpd_bench.hpp"
 #include "fc_oracles.hpp"
 #include "tvp/geometry/geodesy.hpp"
 #include "tvp/recording/files.hpp"
