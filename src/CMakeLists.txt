@@ -11,7 +11,10 @@ set(TVP_STAGES
   output      # per-fix FC output streams (NMEA epochs, MAVLink frames) at their rates
   pipeline    # telemetry buffer, per-frame fix, smoothing
   config      # TOML configuration: maps each section onto its stage's parameters
-  serial      # termios serial port (hardware edge)
+  runloop     # the one run loop of tvpd and tvp-replay: telemetry coverage wait → pipeline
+  fc          # the FC session: MAVLink reader, time sync, UTC, stream requests, outputs (pure)
+  serial      # termios serial port, one line as a poll-driven state machine (hardware edge)
+  daemon      # tvpd's threads: capture → run loop → FC session → serial, recorder, systemd (edges)
 )
 foreach(stage IN LISTS TVP_STAGES)
   add_subdirectory(${stage})

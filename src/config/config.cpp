@@ -14,6 +14,25 @@
 namespace tvp::config {
 namespace {
 
+/// [recording] is one section holding two stages' keys: the format the frames are written
+/// in (recording::visit_params, the recording library's) and the daemon recorder's
+/// (daemon::visit_params: enabled, directory, split, free space, queue). This view onto both
+/// is read, checked for unknown keys over the union, validated and written like any other
+/// section, so that neither stage knows the other's keys.
+struct RecordingSection {
+  recording::RecordingParams& format;
+  daemon::RecorderParams& recorder;
+};
+template <class V>
+void visit_params(V& v, RecordingSection& s) {
+  recording::visit_params(v, s.format);
+  daemon::visit_params(v, s.recorder);
+}
+void validate(const RecordingSection& s) {
+  recording::validate(s.format);
+  daemon::validate(s.recorder);
+}
+
 /// Every section of a configuration in file order, with the stage struct it maps onto: the
 /// one list behind reading, the "unknown section" message and --set. A new section is one
 /// line here and a member of Config (see toml_section.hpp).
@@ -30,7 +49,10 @@ void for_each_section(Config& cfg, F&& f) {
   f("uncertainty", cfg.uncertainty);
   f("outputs", cfg.outputs);
   f("capture", cfg.capture);
-  f("recording", cfg.recording);
+  f("daemon", cfg.daemon);
+  f("logging", cfg.logging);
+  RecordingSection recording{cfg.recording, cfg.recorder};
+  f("recording", recording);
 }
 
 /// A visitor that only collects the nested sections' names ("outputs.nmea").
@@ -85,6 +107,14 @@ void resolve_capture(const TomlContext& ctx, const TomlSection& s, const geometr
   if (c.source == capture::SourceKind::file && !c.device.empty()) {
     const std::filesystem::path p(c.device);
     if (p.is_relative() && !ctx.base_dir.empty()) c.device = (std::filesystem::path(ctx.base_dir) / p).string();
+  }
+}
+
+/// [recording] directory: relative to the configuration's folder (like every path in it).
+void resolve_recorder(const TomlContext& ctx, daemon::RecorderParams& r) {
+  const std::filesystem::path p(r.directory);
+  if (!r.directory.empty() && p.is_relative() && !ctx.base_dir.empty()) {
+    r.directory = (std::filesystem::path(ctx.base_dir) / p).string();
   }
 }
 
@@ -169,6 +199,7 @@ Config from_table(TomlContext& ctx, toml::table& root, const std::vector<Overrid
     using P = std::decay_t<decltype(params)>;
     read_section(ctx, root, name, params, [&](const TomlSection& s) {
       if constexpr (std::is_same_v<P, capture::CaptureParams>) resolve_capture(ctx, s, cfg.camera.intrinsics, params);
+      if constexpr (std::is_same_v<P, RecordingSection>) resolve_recorder(ctx, params.recorder);
     });
     if constexpr (std::is_same_v<P, geometry::CameraConfig>) {
       resolve_camera(ctx, root, params);
@@ -223,6 +254,8 @@ Config defaults() {
   cfg.capture.height_px = cfg.camera.height_px;
   return cfg;
 }
+
+std::vector<std::string> section_names() { return section_names(false); }
 
 std::string to_toml(const Config& cfg, const std::vector<std::string>& sections) {
   const std::vector<std::string> known = section_names(false);

@@ -7,9 +7,10 @@
 //           [--keyframe-interval-s S] [--encoder auto|software|NAME]
 //           [--utc-start 2024-06-01T10:00:00Z | --no-utc]
 //
-// --format region runs the daemon's pipeline on every rendered frame (as tvpd would,
-// telemetry fed up to the frame time + latency + max gap) to know its search region, and
-// writes the fixes it gave as fixes.csv: the replay of such a recording must reproduce them.
+// --format region runs the daemon's pipeline on every rendered frame, through the daemon's
+// run loop with tvp-replay's model of telemetry arrival (src/runloop), to know its search
+// region, and writes the fixes it gave as fixes.csv: the replay of such a recording must
+// reproduce them.
 //
 // frames.csv carries each frame's UTC (column utc_ns) from a fixed simulated date, so that
 // a replay of a rendered flight is stamped like a real recording, deterministically.
@@ -35,6 +36,8 @@
 #include "tvp/config/config.hpp"
 #include "interrupt.hpp"
 #include "tvp/pipeline/pipeline.hpp"
+#include "tvp/runloop/playback.hpp"
+#include "tvp/runloop/run_loop.hpp"
 #include "tvp/recording/files.hpp"
 #include "tvp/recording/csv.hpp"
 #include "tvp/recording/output_files.hpp"
@@ -331,16 +334,19 @@ int run(const Args& a, bool duration_given) {
   recording::write_telemetry(writer.telemetry(), telemetry);
   writer.telemetry().flush();
   recording::TelemetryLog fed;
+  std::optional<runloop::RunLoop> loop;
+  std::optional<runloop::TelemetryPlayback> playback;
   if (live) {
     fed = recording::read_telemetry_csv((fs::path(dir) / recording::RecordingLayout::telemetry_csv).string());
-    pipe.emplace(config::load_string(config_text, (fs::path(dir) / "config.toml").string(), dir, {}));
+    const config::Config live_cfg = config::load_string(config_text, (fs::path(dir) / "config.toml").string(), dir, {});
+    pipe.emplace(live_cfg);
+    // As tvp-replay models the daemon (runloop/playback.hpp): a frame is processed once the
+    // telemetry covers its exposure, the samples arriving as the model says.
+    const runloop::LoopParams lp = runloop::loop_params(live_cfg);
+    loop.emplace(*pipe, lp);
+    playback.emplace(fed, lp);
     live_fixes.emplace((fs::path(dir) / recording::RecordingLayout::fixes_csv).string());
   }
-  // As the daemon (and tvp-replay): a frame is processed once the telemetry bracketing its
-  // exposure has arrived, i.e. with every sample up to t + latency + max gap.
-  const std::int64_t lookahead_ns =
-      static_cast<std::int64_t>(std::llround((cfg.telemetry.latency_ms + cfg.telemetry.max_gap_ms) * 1e6));
-  std::size_t ia = 0, ih = 0;
 
   std::vector<recording::TruthRow> truth;
   truth.reserve(t_ns.size());
@@ -364,9 +370,8 @@ int run(const Args& a, bool duration_given) {
     const std::optional<std::int64_t> utc_ns =
         a.no_utc ? std::nullopt : std::optional<std::int64_t>(utc0_ns + (t_ns[i] - t_ns.front()));
     if (pipe) {
-      while (ia < fed.attitude.size() && fed.attitude[ia].t_ns <= t_ns[i] + lookahead_ns) pipe->push(fed.attitude[ia++]);
-      while (ih < fed.height.size() && fed.height[ih].t_ns <= t_ns[i] + lookahead_ns) pipe->push(fed.height[ih++]);
-      const pipeline::FrameResult& r = pipe->process(frame, t_ns[i]);
+      const std::int64_t proc_ns = runloop::modelled_processing_time(*loop, *playback, t_ns[i], t_ns[i]);
+      const pipeline::FrameResult& r = loop->process(frame, t_ns[i], proc_ns);
       live_fixes->write(r.fix);
       writer.write_frame(frame, t_ns[i], r.detection != nullptr ? r.detection->search_region : cv::Rect(), utc_ns);
     } else {

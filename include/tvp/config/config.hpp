@@ -14,6 +14,7 @@
 
 #include "tvp/capture/params.hpp"
 #include "tvp/config/config_error.hpp"
+#include "tvp/daemon/params.hpp"
 #include "tvp/output/fix_outputs.hpp"
 #include "tvp/pipeline/pipeline.hpp"
 #include "tvp/recording/params.hpp"
@@ -32,8 +33,15 @@ struct Config : pipeline::PipelineConfig {
   /// when the section leaves them 0) and agree with [camera]; a relative file-source
   /// device is resolved against the config file's folder.
   capture::CaptureParams capture;
-  /// [recording]: the format the daemon records its frames in (tvp/recording/params.hpp).
+  /// [daemon], [logging]: the on-board daemon tvpd (tvp/daemon/params.hpp).
+  daemon::DaemonParams daemon;
+  daemon::LoggingParams logging;
+  /// [recording]: one section, two stages' keys. `recording`: the format the frames are
+  /// written in (tvp/recording/params.hpp); `recorder`: the daemon's own keys (enabled,
+  /// directory, split, free space, queue; tvp/daemon/params.hpp). A relative directory is
+  /// resolved against the config file's folder.
   recording::RecordingParams recording;
+  daemon::RecorderParams recorder;
 };
 
 /// One `--set section.key=value` override; value is parsed as a TOML value
@@ -55,6 +63,10 @@ Config load_string(const std::string& text, const std::string& name, const std::
                    const std::vector<Override>& overrides = {});
 /// All defaults (the values tvpd.toml documents).
 Config defaults();
+
+/// Every top-level section name, in file order ("camera" … "recording"): to_toml of all
+/// of them is the whole effective configuration (`tvpd --check-config`).
+std::vector<std::string> section_names();
 
 /// The named sections ("camera", "outputs", …; top-level names, in this order) as TOML,
 /// every key of each, separated by blank lines; load_string of the text gives back the

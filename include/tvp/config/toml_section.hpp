@@ -21,6 +21,9 @@
 // links nothing hardware-specific; Config gets a member of that type and
 // src/config/config.cpp one line in for_each_section(). Keys of an existing section go
 // into its stage's visit_params() (the serial keys of [outputs.*]: serial::visit_params).
+// Two stages' keys in one section ([recording]: the recording library's format and the
+// daemon's recorder) are one view struct in config.cpp whose visit_params() visits both
+// lists, so that unknown keys are checked over the union and each stage validates its own.
 // A section that takes something from another (e.g. [capture]'s size from [camera]) gets
 // a resolve step in config.cpp's from_table(), before its validate(). The hardware code
 // (V4L2, termios) takes the struct and stays out of tvp::config.

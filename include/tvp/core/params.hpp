@@ -77,6 +77,16 @@ constexpr std::string_view choice_name(const Choice<E> (&choices)[N], E value) n
   return {};
 }
 
+/// Whether an enum value is in its choice table (its name may be "", e.g. [logging]'s
+/// "inherit the general level").
+template <class E, std::size_t N>
+constexpr bool choice_listed(const Choice<E> (&choices)[N], E value) noexcept {
+  for (const auto& c : choices) {
+    if (c.value == value) return true;
+  }
+  return false;
+}
+
 /// A number as the messages show it ("0.5", "100", "1e-07").
 std::string number_text(double v);
 
@@ -146,7 +156,7 @@ class ParamChecker {
   }
   template <class E, std::size_t N>
   void choice(const char* key, E v, const Choice<E> (&choices)[N]) const {
-    if (choice_name(choices, v).empty()) fail_choice(key, static_cast<long long>(v));
+    if (!choice_listed(choices, v)) fail_choice(key, static_cast<long long>(v));
   }
   void duration_ms(const char* key, std::int64_t ns, const Range& allowed_ms) const;
   template <class F>

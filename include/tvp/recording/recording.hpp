@@ -82,6 +82,9 @@ struct RecordingWriterOptions {
   EncoderOptions encoder{};
   /// frames.csv gets the utc_ns column (each frame's UTC as the recorder knew it).
   bool utc_column = false;
+  /// A daemon recording: frames.csv gets sequence, proc_ns and unrecorded_before, and
+  /// telemetry.csv rx_ns (files.hpp), so that a replay reproduces what the daemon did.
+  bool daemon_columns = false;
 };
 
 /// Writes a recording directory: frames + frames.csv as they come, telemetry.csv through
@@ -95,6 +98,9 @@ class RecordingWriter {
   /// In region mode a frame without its search region stores no pixels (unless a full
   /// frame is due): use the overload below.
   void write_frame(const cv::Mat& grey, std::int64_t t_ns, std::optional<std::int64_t> utc_ns = std::nullopt);
+  /// The same with every frames.csv column of the row (index is the writer's own count;
+  /// the daemon columns are written only with RecordingWriterOptions::daemon_columns).
+  void write_frame(const cv::Mat& grey, const FrameRow& row, const cv::Rect& search_region = cv::Rect());
   /// search_region: the region the detector searched in this frame (Detection::search_region,
   /// full-resolution pixels; empty when the detector did not run). Only region mode uses it.
   /// Does not allocate in steady state.
@@ -120,6 +126,7 @@ class RecordingWriter {
   std::int64_t index_ = 0;
   std::int64_t last_t_ns_ = 0;
   bool utc_column_ = false;
+  bool daemon_columns_ = false;
 };
 
 }  // namespace tvp::recording
