@@ -35,6 +35,8 @@ constexpr std::int64_t kTelemetryReorderNs = 1'000'000'000;
 /// telemetry at that moment (TelemetryBuffer keeps less than this per stream).
 constexpr std::size_t kRecentTelemetry = runloop::RunLoop::kHistorySamples;
 constexpr std::int64_t kCheckPeriodNs = 1'000'000'000;
+/// ... and whenever the part's video has grown by this share of min_free_mb since.
+constexpr double kCheckReserveShare = 0.25;
 constexpr std::int64_t kRetryAfterFailureNs = 5'000'000'000;
 /// Recording resumes once the free space is this factor above min_free_mb (no flapping).
 constexpr double kResumeFactor = 1.1;
@@ -437,6 +439,14 @@ void Recorder::run() {
       periodic(now);
       flush_telemetry(false);
       next_check = now + kCheckPeriodNs;
+      checked_at_bytes_ = part_ ? part_->video_bytes() : 0;
+    } else if (part_ && static_cast<double>(part_->video_bytes() - std::min(checked_at_bytes_, part_->video_bytes())) >=
+                            kCheckReserveShare * setup_.params.min_free_mb * kBytesPerMb) {
+      // Written a quarter of the reserve since the last check: check now, so that frames
+      // coming faster than the disk has reserve per second never fill it (the CSVs of the
+      // part, written last, need the reserve to be there).
+      periodic(now);
+      checked_at_bytes_ = part_ ? part_->video_bytes() : 0;
     }
     if (stop) break;
   }

@@ -129,6 +129,7 @@ class Recorder {
 
   // recorder thread only
   std::unique_ptr<PartWriter> part_;
+  std::uint64_t checked_at_bytes_ = 0;  // the part's video bytes at the last free-space check
   std::string session_dir_;
   int next_part_ = 0;
   std::vector<runloop::FedSample> pending_tel_;   // sorted into time order before writing
