@@ -14,7 +14,9 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   string(APPEND TVP_RUN_PREFIX " ")
 endif()
 
-# tvp_add_test(<name> SOURCES ... DEPS ...): one GoogleTest binary registered with CTest.
+# tvp_add_test(<name> SOURCES ... DEPS ... [LABELS label]): one GoogleTest binary registered
+# with CTest. One label only: gtest_discover_tests writes a list's elements as separate
+# words, and set_tests_properties then keeps the first alone.
 function(tvp_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})

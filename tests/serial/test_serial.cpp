@@ -292,6 +292,9 @@ TEST(SerialWriter, FailingPollBacksOffLogsOnceAndRecovers) {
 // for a 1 GiB default stack under an address-space limit only slightly above what the
 // process uses.
 TEST(SerialWriter, NoDescriptorLeaksWhenTheThreadCannotStart) {
+#ifdef TVP_UNDER_EMULATION
+  GTEST_SKIP() << "under qemu-user RLIMIT_AS cannot make the thread's stack allocation fail";
+#endif
   const int rc = in_child([]() -> int {
     Pty pty;
     SerialWriterConfig cfg;

@@ -52,7 +52,7 @@ add_dependencies(test_tools_data_safety tvp-sim tvp-replay tvp-target)
 tvp_add_test(test_tvpd_e2e
   SOURCES test_tvpd_e2e.cpp
   DEPS tvp::recording tvp::geometry tvp_test_fc_oracles nlohmann_json::nlohmann_json
-  LABELS "daemon;e2e")
+  LABELS e2e)
 target_include_directories(test_tvpd_e2e PRIVATE ${PROJECT_SOURCE_DIR}/tests/link)
 target_compile_definitions(test_tvpd_e2e PRIVATE
   TVP_TVPD_EXE="$<TARGET_FILE:tvpd>" TVP_SIM_EXE="$<TARGET_FILE:tvp-sim>" TVP_REPLAY_EXE="$<TARGET_FILE:tvp-replay>"

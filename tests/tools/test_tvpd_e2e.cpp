@@ -1,4 +1,4 @@
-// tvpd end to end, the real programs on ptys (label daemon): the file source plays a
+// tvpd end to end, the real programs on ptys (label e2e): the file source plays a
 // rendered flight at real-time pace, the FC simulator (pymavlink) plays its telemetry and
 // answers SET_MESSAGE_INTERVAL and TIMESYNC, gpsd reads the NMEA port. What gpsd reports and
 // the GPS_INPUTs the simulator decodes must match the rendered truth within the replay bars;
