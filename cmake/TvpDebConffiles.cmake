@@ -15,7 +15,9 @@ endif()
 
 # The maintainer script for what systemd needs (as dh_installsysusers and
 # dh_installsystemd write it): the users of every sysusers.d entry exist before a unit
-# runs as them, and systemd rereads its units. Only at configure; a board without systemd
+# runs as them, and systemd rereads its units. An install into another root (dpkg --root
+# with --force-script-chrootless sets DPKG_ROOT: the CI's arm64 check) creates the users
+# there and leaves the running systemd alone. Only at configure; a board without systemd
 # gets a warning, not a failed install.
 file(GLOB _sysusers LIST_DIRECTORIES false RELATIVE "${CPACK_TEMPORARY_INSTALL_DIRECTORY}"
   "${CPACK_TEMPORARY_INSTALL_DIRECTORY}/usr/lib/sysusers.d/*.conf")
@@ -26,13 +28,13 @@ if(_sysusers OR _units)
     get_filename_component(_name "${_f}" NAME)
     string(APPEND _postinst
       "  if command -v systemd-sysusers >/dev/null 2>&1; then\n"
-      "    systemd-sysusers ${_name}\n"
+      "    systemd-sysusers \${DPKG_ROOT:+--root=\"\$DPKG_ROOT\"} ${_name}\n"
       "  else\n"
       "    echo \"tvp: systemd-sysusers not found; create the users of /${_f} by hand\" >&2\n"
       "  fi\n")
   endforeach()
   if(_units)
-    string(APPEND _postinst "  if [ -d /run/systemd/system ]; then systemctl daemon-reload; fi\n")
+    string(APPEND _postinst "  if [ -z \"\${DPKG_ROOT:-}\" ] && [ -d /run/systemd/system ]; then systemctl daemon-reload; fi\n")
   endif()
   string(APPEND _postinst "fi\nexit 0\n")
   set(_postinst_file "${CPACK_TOPLEVEL_DIRECTORY}/postinst")

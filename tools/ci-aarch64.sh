@@ -81,7 +81,9 @@ deb=$(deb_of build/aarch64 arm64)
 root=$(mktemp -d "$(dirname "$TVP_SYSROOT")/.deb-check.XXXXXX")
 trap 'rm -rf "$root"' EXIT
 cp -al "$TVP_SYSROOT/." "$root/"
-dpkg --root="$root" --force-not-root --log=/dev/null -i "$deb"
+# The maintainer scripts run on the host with DPKG_ROOT set (an arm64 /bin/sh cannot run
+# here); the postinst honours it.
+dpkg --root="$root" --force-not-root --force-script-chrootless --log=/dev/null -i "$deb"
 dpkg --root="$root" -s tvp | grep -q "^Status: install ok installed"
 dpkg-deb -I "$deb" conffiles | grep -qx /etc/tvp/tvpd.toml
 for prog in tvp-replay tvp-sim tvp-target tvp-budget; do
