@@ -1,5 +1,5 @@
 // eval_detector: the detector's bars measured on frames from the project's renderer
-// (tvp::sim) with exact truth. Three parts:
+// (tvp::sim) with exact truth. Six parts:
 //   A  accuracy: random poses giving target sizes 10–600 px (log-uniform), all rotations,
 //      tilt up to --tilt-deg, noise σ = --noise-dn, motion blur up to --max-blur-px;
 //      half the frames evaluate the big target, half the small one (a detector told to
@@ -13,8 +13,12 @@
 //      image and the target; sizes 20–200 px, full-frame search; availability per white
 //      level (bar >= 95 %) and, on the same scenes without the target, false detections (bar 0);
 //   E  border hand-off: hovers at 6–15 m drifting so the big target leaves the image at
-//      2–12 px per frame, tracking; every frame in which one of the two targets is entirely
-//      in view at >= 12 px must find it (the small one once the big one is cut).
+//      2–12 px per frame (blurred along the motion by up to half of it, tilted up to
+//      ±8°), tracking; every frame in which one of the two targets is entirely in view at
+//      >= 12 px must find it (the small one once the big one is cut);
+//   F  a mast's shadow band over part of a 12–60 px target (0.1–0.5 of the side wide,
+//      30–60 % dark): detection rate and the angle and centre errors, against the same
+//      scenes without the band (a fixed band biases a hover's heading; no bar yet).
 // With --check the exit status is 1 when a bar is missed. CTest runs a small variant.
 //
 //   eval_detector --frames 2000 --no-target-frames 2000 --landing-frames 600 --check
@@ -126,7 +130,9 @@ int main(int argc, char** argv) {
   CLI::App app{"Detector evaluation on tvp::sim frames"};
   int frames = 200, no_target_frames = 100, landing_frames = 200, dusk_frames = 0, border_runs = 0, width = 1920,
       height = 1080;
-  double dusk_white = 0, dusk_size = 0, dusk_noise = 0, dusk_darkness = 0.6;
+  double dusk_white = 0, dusk_size = 0, dusk_noise = 0, dusk_darkness = 0.6, border_tilt_deg = 8, border_exposure = 0.5,
+         band_min_px = 12, band_max_px = 60, band_max_width = 0.5;
+  int band_frames = 0;
   int dusk_quality = 0;
   double min_size = 10, max_size = 600, noise_dn = 3, max_blur = 3, tilt_deg = 20;
   std::uint64_t seed = 1;
@@ -138,6 +144,14 @@ int main(int argc, char** argv) {
   app.add_option("--dusk-frames", dusk_frames, "Part D frames (each also rendered without the target)")
       ->capture_default_str();
   app.add_option("--border-runs", border_runs, "Part E drifts out of the view")->capture_default_str();
+  app.add_option("--band-frames", band_frames, "Part F: shadow-band scenes (each also without the band)")
+      ->capture_default_str();
+  app.add_option("--band-min-px", band_min_px, "Part F: smallest target side, px")->capture_default_str();
+  app.add_option("--band-max-px", band_max_px, "Part F: largest target side, px")->capture_default_str();
+  app.add_option("--band-max-width", band_max_width, "Part F: widest band, share of the side")->capture_default_str();
+  app.add_option("--border-tilt-deg", border_tilt_deg, "Part E: max roll/pitch, degrees")->capture_default_str();
+  app.add_option("--border-exposure", border_exposure, "Part E: max motion blur / image motion per frame")
+      ->capture_default_str();
   app.add_option("--dusk-white-dn", dusk_white, "Part D: fixed white level, DN (0 = 30-250 log-uniform)");
   app.add_option("--dusk-size-px", dusk_size, "Part D: fixed big-target size, px (0 = 20-200 log-uniform)");
   app.add_option("--dusk-noise-dn", dusk_noise, "Part D: fixed read noise, DN (0 = 1-5 uniform)");
@@ -467,7 +481,12 @@ int main(int argc, char** argv) {
       p.fx_px = fx;
       Detector det(spec, p, width, height);
       sim::Pose pose;
-      pose.attitude = {0.0, 0.0, 2 * kPi * U(rng)};
+      // A drifting UAV leans into its motion and the exposure smears the image along it:
+      // roll/pitch up to ±border_tilt_deg, motion blur of a share (0–border_exposure) of
+      // the per-frame image motion, along it.
+      const double exposure_share = border_exposure * U(rng);
+      pose.attitude = {(2 * U(rng) - 1) * border_tilt_deg * kDeg, (2 * U(rng) - 1) * border_tilt_deg * kDeg,
+                       2 * kPi * U(rng)};
       const double m_per_px = h / fx;
       // Start with the target near the image centre; move the UAV so the target drifts out.
       Eigen::Vector3d ned(0.0, 0.0, -h);
@@ -480,6 +499,7 @@ int main(int argc, char** argv) {
         sim::FrameParams fp;
         fp.pose = pose;
         fp.noise_seed = seed * 977 + static_cast<std::uint64_t>(run * 1000 + i);
+        fp.blur_px = {exposure_share * speed_px * std::cos(dir), exposure_share * speed_px * std::sin(dir)};
         r.render(fp, img);
         const auto& d = det.detect(img, h);
         const bool big_in = tb.ok && tb.fully_inside && tb.size_px >= 12;
@@ -494,9 +514,9 @@ int main(int argc, char** argv) {
             ++misses_this_run;
             if (!big_in) ++missed_cut;
             if (verbose) {
-              std::printf("  border miss run %d frame %d h %.1f speed %.1f: big in %d small in %d (%.0f px) found %d kind %d mode %d\n",
-                          run, i, h, speed_px, big_in, small_in, ts.size_px, d.found, static_cast<int>(d.target),
-                          static_cast<int>(d.mode));
+              std::printf("  border miss run %d frame %d h %.1f speed %.1f blur %.1f: big in %d small in %d (%.0f px) found %d kind %d mode %d score %.3f\n",
+                          run, i, h, speed_px, exposure_share * speed_px, big_in, small_in, ts.size_px, d.found,
+                          static_cast<int>(d.target), static_cast<int>(d.mode), d.score);
             }
           }
         }
@@ -515,6 +535,87 @@ int main(int argc, char** argv) {
                 " (%d misses while the big one was cut; bar: all)\n",
                 border_runs, found_ok, need, missed_cut);
     pass = pass && found_ok == need;
+  }
+  // ---------------- Part F ----------------
+  if (band_frames > 0) {
+    // A mast's shadow over part of a small big target (a hover at 100–320 m): the band
+    // is fixed over a hover, so what it does to the angle and centre is a bias that no
+    // smoothing averages out. Each scene is detected with and without the band (same
+    // pose and noise); three detect() calls per frame (full frame, then tracking).
+    std::vector<double> a_band, a_clean, c_band, c_clean;
+    int n_band = 0, found_band = 0, found_clean = 0;
+    for (int i = 0; i < band_frames; ++i) {
+      const double size = band_min_px * std::pow(band_max_px / band_min_px, U(rng));
+      const double h = fx * spec.big_size_m / size;
+      const double heading = 2 * kPi * U(rng);
+      sim::Pose pose;
+      pose.attitude = {(2 * U(rng) - 1) * 3 * kDeg, (2 * U(rng) - 1) * 3 * kDeg, (2 * U(rng) - 1) * kPi};
+      const double fx_m = h * 0.5 * width / fx * 0.6, fy_m = h * 0.5 * height / fx * 0.6;
+      pose.uav_from_target_ned_m = {(2 * U(rng) - 1) * fy_m, (2 * U(rng) - 1) * fx_m, -h};
+      const Truth t = truth_for(cam, mount, pose, heading, spec.big_size_m);
+      if (!t.ok || !t.fully_inside) continue;
+      // Band: 0.1–band_max_width of the side wide, its centre line up to 0.4 side from
+      // the target's centre, 30–60 % dark, any direction.
+      const double width_m = (0.1 + (band_max_width - 0.1) * U(rng)) * spec.big_size_m;
+      const double sh = kPi * U(rng);
+      const Eigen::Vector2d off = (2 * U(rng) - 1) * 0.4 * spec.big_size_m * Eigen::Vector2d(-std::sin(sh), std::cos(sh));
+      const double darkness = 0.3 + 0.3 * U(rng);
+      const double blur = U(rng), bdir = 2 * kPi * U(rng);
+      ++n_band;
+      for (const bool band : {true, false}) {
+        sim::SceneOptions so;
+        so.seed = seed + 701 + static_cast<std::uint64_t>(i);
+        sim::Scene scene = sim::make_default_scene(spec, heading, so);
+        if (band) {
+          scene.shadows.push_back({sim::ShapeKind::rectangle, off, sh, 5.0 * spec.big_size_m, width_m, 0, darkness,
+                                   0.02 * spec.big_size_m});
+        }
+        sim::Renderer r(cam, mount, scene, ro);
+        sim::FrameParams fp;
+        fp.pose = pose;
+        fp.blur_px = {blur * std::cos(bdir), blur * std::sin(bdir)};
+        fp.noise_seed = seed * 5147 + static_cast<std::uint64_t>(i);
+        r.render(fp, img);
+        DetectorParams p;
+        p.fx_px = fx;
+        Detector det(spec, p, width, height);
+        bool ok = false;
+        double ae = 0, ce = 0, score = 0, se = 0;
+        for (int k = 0; k < 3; ++k) {
+          const auto& d = det.detect(img, h);
+          ce = (d.centre_px - t.centre_px).norm();
+          ok = d.found && d.target == TargetKind::big && ce < std::max(3.0, 0.1 * t.size_px);
+          ae = wrap(d.angle_rad - t.angle_rad) / kDeg;
+          score = d.score;
+          se = d.size_px / t.size_px - 1.0;
+        }
+        if (!ok) {
+          if (verbose) {
+            std::printf("  band miss %d (band %d): size %.1f px width %.2f side off %.2f dark %.2f\n", i, band, t.size_px,
+                        width_m / spec.big_size_m, off.norm() / spec.big_size_m, darkness);
+          }
+          continue;
+        }
+        (band ? found_band : found_clean) += 1;
+        (band ? a_band : a_clean).push_back(std::abs(ae));
+        (band ? c_band : c_clean).push_back(ce);
+        if (verbose) {
+          std::printf("  %s %d: size %.1f px width %.2f side off %.2f dark %.2f: angle err %+.2f deg centre err %.2f px size err %+.1f %% score %.3f\n",
+                      band ? "band" : "clean", i, t.size_px, width_m / spec.big_size_m, off.norm() / spec.big_size_m, darkness, ae, ce, 100 * se, score);
+        }
+      }
+    }
+    const auto rms = [](const std::vector<double>& v) {
+      double a = 0;
+      for (double x : v) a += x * x;
+      return v.empty() ? std::nan("") : std::sqrt(a / static_cast<double>(v.size()));
+    };
+    std::printf("F shadow band over %.0f-%.0f px targets (width <= %.2f side): found %d/%d (without the band %d/%d); "
+                "angle error RMS %.2f p95 %.2f max %.2f deg (without %.2f / %.2f / %.2f); centre error RMS %.2f p95 %.2f px "
+                "(without %.2f / %.2f)\n",
+                band_min_px, band_max_px, band_max_width, found_band, n_band, found_clean, n_band, rms(a_band),
+                quantile(a_band, 0.95), quantile(a_band, 1.0), rms(a_clean), quantile(a_clean, 0.95),
+                quantile(a_clean, 1.0), rms(c_band), quantile(c_band, 0.95), rms(c_clean), quantile(c_clean, 0.95));
   }
   std::printf("%s\n", pass ? "ALL BARS MET" : "SOME BARS MISSED");
   return (check && !pass) ? 1 : 0;

@@ -69,6 +69,29 @@ inline constexpr double kShadowCentreShift = 0.015;
 // the full frame's time): under a 50 % band the big target scored 0.96–0.98 there on the
 // replayed shadow landing (46–480 px).
 inline constexpr double kShadowHopeless = 0.1;
+// Clipped correlation (Samples::clipped): image and templates are clipped at this share
+// of the contrast above black, so a white margin shadowed by up to 1 − kClipLevel reads
+// as lit white and only the lower half of each edge's ramp carries the pose.
+inline constexpr double kClipLevel = 0.5;
+// Pose refinement by the clipped correlation (refine_pose_clipped): for candidates whose
+// score falls more than kClipDeficit below a clean target's (detector::clean_score),
+// below kClipMaxSizePx (larger ones have the shadow-band path and the homography).
+inline constexpr double kClipDeficit = 0.004;
+inline constexpr double kClipHopeless = 0.1;
+// ... and the search stops when the clipped score at the starting pose is this far below
+// min_score.
+inline constexpr double kClipHopelessStart = 0.05;
+// The clipped centre and rotation are taken when their score exceeds the raw one by
+// kClipGainPose (under a band: +0.009–0.12; a clean target blurred by a climb: at most
+// +0.004), the clipped size only beyond kClipGainSize ...
+inline constexpr double kClipGainPose = 0.006;
+inline constexpr double kClipGainSize = 0.02;
+// ... and its size moves by at most about this share of the seed's.
+inline constexpr double kClipMaxSizeChange = 0.06;
+// Below this side (px) the size is left alone: blur as wide as the white margin makes the
+// clipped templates' scale unreliable (a 12-px target with 3 px of blur shrank by 16 %).
+inline constexpr double kClipMinSizeSearchPx = 16.0;
+inline constexpr double kClipMaxSizePx = 64.0;
 
 // ---- pixel access (used by every step) ------------------------------------------------
 
@@ -300,9 +323,10 @@ bool dark_core_centre(const cv::Mat& grey, const DetectorParams& p, Candidate& c
 // ---- step 5: template bank and correlation (templates.cpp) ----------------------------
 
 /// How correlate() samples the disc: raw grey levels; soft-binarised against the tile
-/// thresholds (a shadow edge); or leaving out samples between the black and white levels
-/// (a shadow band that darkens part of the white margin).
-enum class Samples : std::uint8_t { raw, local_levels, shadow_robust };
+/// thresholds (a shadow edge); leaving out samples between the black and white levels
+/// (a shadow band that darkens part of the white margin); or clipped at kClipLevel of the
+/// contrast and correlated with templates clipped alike (a band over a small target).
+enum class Samples : std::uint8_t { raw, local_levels, shadow_robust, clipped };
 
 class TemplateBank {
  public:
@@ -314,7 +338,8 @@ class TemplateBank {
 
   /// Resamples the candidate's disc to the template grid and correlates it with the bank:
   /// sets cand.score and cand.angle_rad. seg gives the tile thresholds for local_levels.
-  void correlate(const cv::Mat& grey, const Segmenter& seg, Candidate& cand, Samples mode) noexcept;
+  /// near: search only the rotations around cand.angle_rad (a pose being refined).
+  void correlate(const cv::Mat& grey, const Segmenter& seg, Candidate& cand, Samples mode, bool near = false) noexcept;
   /// Correlation of the unrotated template with the image sampled through the candidate's
   /// homography (an oblique view).
   double correlate_homography(const cv::Mat& grey, const Candidate& cand) noexcept;
@@ -325,6 +350,7 @@ class TemplateBank {
   int n_angles_ = 0, mask_n_ = 0;
   std::vector<float> mask_u_, mask_v_;  // template pixel centres in units of the side
   std::vector<float> bank_;             // n_angles_ × mask_n_ normalised templates
+  std::vector<float> bank_clipped_;     // the same, clipped at kClipLevel before normalising
   std::vector<float> sample_;
   std::vector<float> keep_;  // 1 = sample used by the shadow-robust correlation
   std::vector<double> scores_;

@@ -32,6 +32,7 @@ TemplateBank::TemplateBank(const DetectorParams& p, const target::TargetSpec& sp
   mask_n_ = static_cast<int>(mask_u_.size());
   n_angles_ = static_cast<int>(std::lround(360.0 / p.angle_step_deg));
   bank_.resize(static_cast<std::size_t>(n_angles_) * static_cast<std::size_t>(mask_n_));
+  bank_clipped_.resize(bank_.size());
   sample_.resize(static_cast<std::size_t>(mask_n_));
   keep_.resize(static_cast<std::size_t>(mask_n_));
   scores_.resize(static_cast<std::size_t>(n_angles_));
@@ -58,19 +59,24 @@ TemplateBank::TemplateBank(const DetectorParams& p, const target::TargetSpec& sp
       }
     }
     if (p.template_blur_px > 0) cv::GaussianBlur(raster, raster, cv::Size(0, 0), p.template_blur_px);
-    float* t = &bank_[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
-    double mean = 0;
-    for (int m = 0; m < mask_n_; ++m) {
-      const int j = static_cast<int>(std::lround((mask_u_[m] + 0.5) * n - 0.5));
-      const int i = static_cast<int>(std::lround((mask_v_[m] + 0.5) * n - 0.5));
-      t[m] = raster.at<float>(i, j);
-      mean += t[m];
+    // The raster is the blurred whiteness (black 0, white 1); the clipped bank sees it
+    // as Samples::clipped sees the image.
+    for (const bool clip : {false, true}) {
+      float* t = &(clip ? bank_clipped_ : bank_)[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
+      double mean = 0;
+      for (int m = 0; m < mask_n_; ++m) {
+        const int j = static_cast<int>(std::lround((mask_u_[m] + 0.5) * n - 0.5));
+        const int i = static_cast<int>(std::lround((mask_v_[m] + 0.5) * n - 0.5));
+        const float w = raster.at<float>(i, j);
+        t[m] = clip ? std::min(w, static_cast<float>(kClipLevel)) : w;
+        mean += t[m];
+      }
+      mean /= mask_n_;
+      double var = 0;
+      for (int m = 0; m < mask_n_; ++m) var += (t[m] - mean) * (t[m] - mean);
+      const double sd = std::sqrt(var / mask_n_);
+      for (int m = 0; m < mask_n_; ++m) t[m] = static_cast<float>((t[m] - mean) / sd);
     }
-    mean /= mask_n_;
-    double var = 0;
-    for (int m = 0; m < mask_n_; ++m) var += (t[m] - mean) * (t[m] - mean);
-    const double sd = std::sqrt(var / mask_n_);
-    for (int m = 0; m < mask_n_; ++m) t[m] = static_cast<float>((t[m] - mean) / sd);
   }
 }
 
@@ -116,9 +122,13 @@ double TemplateBank::correlate_homography(const cv::Mat& grey, const Candidate& 
 // across the target then no longer breaks the normalisation of eq. 2. With shadow_robust,
 // samples between the black and white levels are left out and the template is
 // renormalised over the rest (a shadow band across the white margin).
-void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidate& cand, Samples mode) noexcept {
+void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidate& cand, Samples mode,
+                             bool near) noexcept {
   const bool local_levels = mode == Samples::local_levels;
   const bool shadow_robust = mode == Samples::shadow_robust;
+  const bool clipped = mode == Samples::clipped;
+  const float* bank = clipped ? bank_clipped_.data() : bank_.data();
+  const double clip_dn = cand.black + kClipLevel * (cand.white - cand.black);
   const double s = cand.size_px;
   const int n = template_px_;
   const double px = s / n;
@@ -143,6 +153,7 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
       for (int b = 0; b < ss; ++b) acc += sample_bilinear(grey, bx + b * sub, by + a * sub);
     }
     double v = acc / (ss * ss);
+    if (clipped) v = std::min(v, clip_dn);
     if (local_levels) {
       double t = seg.threshold_at(bx, by);
       if (t <= 0) t = 0.5 * (cand.white + cand.black);
@@ -175,7 +186,7 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
   }
   const auto score_at = [&](int k) {
     k = ((k % n_angles_) + n_angles_) % n_angles_;
-    const float* t = &bank_[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
+    const float* t = bank + static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_);
     const float* f = sample_.data();
     if (shadow_robust) {
       // Normalised correlation over the kept samples only: the template's mean and
@@ -213,20 +224,26 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
   const int coarse = std::max(1, static_cast<int>(std::lround(coarse_step_deg_ / angle_step_deg_)));
   int best_k = 0;
   double best = -2;
-  for (int k = 0; k < n_angles_; k += coarse) {
-    const double r = score_at(k);
-    if (r > best) {
-      best = r;
-      best_k = k;
+  if (near) {
+    best_k = static_cast<int>(std::lround(cand.angle_rad * n_angles_ / (2 * kPi)));
+    best = score_at(best_k);
+  } else {
+    for (int k = 0; k < n_angles_; k += coarse) {
+      const double r = score_at(k);
+      if (r > best) {
+        best = r;
+        best_k = k;
+      }
+    }
+    // Hopeless candidates (ground texture) stop after the coarse pass.
+    if (best < min_score_ - 0.25) {
+      cand.score = best;
+      return;
     }
   }
-  // Hopeless candidates (ground texture) stop after the coarse pass.
-  if (best < min_score_ - 0.25) {
-    cand.score = best;
-    return;
-  }
   const int centre_k = best_k;
-  for (int d = -coarse + 1; d < coarse; ++d) {
+  const int reach = near ? 3 : coarse;
+  for (int d = -reach + 1; d < reach; ++d) {
     if (d == 0) continue;
     const double r = score_at(centre_k + d);
     if (r > best) {

@@ -26,6 +26,12 @@ constexpr double kBrightFillLow = 0.7, kBrightFillHigh = 1.15;
 /// fit), with only the levels and the nest from the refinement.
 enum class Seed : std::uint8_t { refine, keep };
 
+/// The pose (centre, rotation, size) that maximises the clipped correlation, from
+/// cand's: a 3×3 search of the centre, three times with the step halved, each point's
+/// score at its best rotation near the current one, then the size. Sets cand's pose and
+/// its clipped score.
+void refine_pose_clipped(VerifyContext& ctx, Candidate& cand);
+
 /// Refines, correlates (with the retries for marginal scores and the homography
 /// fallback) and appends one candidate to ctx.verified unless it duplicates one there.
 /// c_fallback/s_fallback stand in when the refinement fails.
@@ -238,6 +244,27 @@ void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, c
       }
       cand = best;
     }
+    // A shadow band over part of a small target (a mast, the tether) pulls the centre and
+    // size estimates and with them the rotation (a 0.3-px shift turns a 17-px arrow's
+    // best rotation by ~3°); the score shows it. The clipped correlation does not see a
+    // band up to 1 − kClipLevel dark: refine the pose by it, and take that centre and
+    // rotation when its score gains kClipGainPose, the size only when it gains
+    // kClipGainSize (a clean but blurred target gains less, and the clipped templates
+    // model its blur, and so its scale, less well than the raw ones). From kClipHopeless below
+    // min_score (a band can take a small target's score there, where only the perspective
+    // fallback below would pass it, its edges pulled by the band); it passes when the
+    // clipped score reaches min_score.
+    bool clipped_pose = false;
+    if (cand.score >= p.min_score - kClipHopeless && cand.size_px < kClipMaxSizePx &&
+        cand.score < clean_score(cand.size_px) - kClipDeficit) {
+      Candidate alt = cand;
+      refine_pose_clipped(ctx, alt);
+      if (alt.score >= cand.score + kClipGainPose && alt.score >= p.min_score) {
+        if (alt.score < cand.score + kClipGainSize) alt.size_px = cand.size_px;
+        cand = alt;
+        clipped_pose = true;
+      }
+    }
     if (cand.score < p.min_score) {
       // Strongly oblique views (near the image border at low height) are projective
       // enough that a rigid template fails: fit the homography from the edges anyway and
@@ -248,12 +275,56 @@ void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, c
       alt.score = ctx.bank.correlate_homography(grey, alt);
       if (alt.score < p.min_score) return;
       cand = alt;
-    } else if (p.homography_min_px > 0 && cand.size_px >= p.homography_min_px && !shadowed) {
+    } else if (p.homography_min_px > 0 && cand.size_px >= p.homography_min_px && !shadowed && !clipped_pose) {
       // (Not under a shadow band: the level crossings along the edges it covers would
       // land on the band's border and bias the lines.)
       refine_homography(grey, p.edge_samples, cand);
     }
     if (ctx.n_verified < static_cast<int>(ctx.verified.size())) ctx.verified[static_cast<std::size_t>(ctx.n_verified++)] = cand;
+  }
+}
+
+void refine_pose_clipped(VerifyContext& ctx, Candidate& cand) {
+  const Segmenter& seg = ctx.seg;
+  const cv::Mat& grey = ctx.grey;
+  ctx.bank.correlate(grey, seg, cand, Samples::clipped);
+  // Ground blobs in the marginal range gain nothing from clipping: stop before the search.
+  if (cand.score < ctx.p.min_score - kClipHopelessStart) return;
+  const auto score_at = [&](Candidate t, const Eigen::Vector2d& shift, double scale) {
+    t.centre_px += shift;
+    t.size_px *= scale;
+    ctx.bank.correlate(grey, seg, t, Samples::clipped, true);
+    return t;
+  };
+  // Vertex of the parabola through (−1, a), (0, b), (+1, c), within ±1.
+  const auto vertex = [](double a, double b, double c) {
+    const double curv = a - 2 * b + c;
+    return curv < 0 ? std::clamp(0.5 * (a - c) / curv, -1.0, 1.0) : (c > a ? 1.0 : -1.0);
+  };
+  // Steps of the centre (px) and the size (fraction): kept while the best point lies at
+  // the edge of the searched square (the seed can be a pixel off), halved once inside.
+  double step = std::max(0.15, 0.02 * cand.size_px), size_step = 0.04;
+  const double size0 = cand.size_px;
+  const double last_step = std::max(0.03, 0.0025 * cand.size_px);
+  for (int it = 0; it < 8 && step >= last_step; ++it) {
+    double sc[3][3];
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) {
+        sc[a][b] = (a == 1 && b == 1) ? cand.score
+                                      : score_at(cand, Eigen::Vector2d((b - 1) * step, (a - 1) * step), 1.0).score;
+      }
+    }
+    const double vx = vertex(sc[1][0], sc[1][1], sc[1][2]), vy = vertex(sc[0][1], sc[1][1], sc[2][1]);
+    Candidate t = score_at(cand, Eigen::Vector2d(vx * step, vy * step), 1.0);
+    if (t.score >= cand.score) cand = t;
+    if (std::max(std::abs(vx), std::abs(vy)) < 1.0) step *= 0.5;
+    if (size0 < kClipMinSizeSearchPx) continue;
+    const double lo = score_at(cand, Eigen::Vector2d::Zero(), 1.0 - size_step).score;
+    const double hi = score_at(cand, Eigen::Vector2d::Zero(), 1.0 + size_step).score;
+    const double vs = vertex(lo, cand.score, hi);
+    t = score_at(cand, Eigen::Vector2d::Zero(), 1.0 + size_step * vs);
+    if (t.score >= cand.score) cand = t;
+    if (std::abs(vs) < 1.0 || std::abs(cand.size_px / size0 - 1.0) > kClipMaxSizeChange) size_step *= 0.5;
   }
 }
 

@@ -13,12 +13,21 @@ namespace tvp::pipeline {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
+// Time constant of the held angle bias (Pipeline::angle_bias_rad_), s.
+constexpr double kAngleBiasHoldS = 2.0;
 
 std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(std::llround(ms * 1e6)); }
 std::int64_t s_to_ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
 
 double elapsed_ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// How far a detection's correlation score falls below a clean target's: a shadow band
+// over part of the target, a worn or dirty print or ground inside the disc lower it, and
+// bias the angle (src/detector/README.md, part F).
+double score_deficit(double score, double size_px) {
+  return std::isfinite(score) ? std::max(0.0, detector::clean_score(size_px) - score) : 0.0;
 }
 
 }  // namespace
@@ -106,6 +115,7 @@ void Pipeline::reset() {
   telemetry_.clear();
   have_last_ = false;
   have_vision_bias_ = false;
+  angle_bias_rad_ = 0.0;
 }
 
 bool Pipeline::locate(const detector::Detection& det, const geometry::Attitude& a, double height_m,
@@ -151,10 +161,11 @@ void Pipeline::measure(const detector::Detection& det, const AttitudeAt& att, co
   // yaw_source = vision it also replaces the compass in the ray rotation.
   raw.yaw_rad = geometry::heading_from_target(camera_, mount_, a, det.centre_px, det.angle_rad, target_heading_rad_);
   raw.yaw_valid = std::isfinite(raw.yaw_rad);
-  raw.sigma_angle_rad = cfg_.uncertainty.target_angle_deg_px / std::max(det.size_px, 1.0) * kDegToRad;
-  raw.sigma_yaw_rad = std::hypot(cfg_.uncertainty.target_angle_deg_px / std::max(det.size_px, 1.0),
-                                 cfg_.uncertainty.mount_deg) *
-                      kDegToRad;
+  const double size_px = std::max(det.size_px, 1.0);
+  raw.sigma_angle_rad = cfg_.uncertainty.target_angle_deg_px / size_px * kDegToRad;
+  raw.angle_bias_rad = cfg_.uncertainty.target_angle_score_deg_px * score_deficit(det.score, size_px) / size_px * kDegToRad;
+  raw.sigma_yaw_rad =
+      std::hypot(raw.sigma_angle_rad, raw.angle_bias_rad, cfg_.uncertainty.mount_deg * kDegToRad);
   if (vision_yaw_ && raw.yaw_valid) a.yaw_rad = raw.yaw_rad;
 
   // Height (§1.2): the barometer drifts by metres, the target's apparent size gives a
@@ -279,10 +290,21 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
   HeadingEstimate hd;
   if (predict_ && r.attitude_ok) {
     hd = (accepted && raw.yaw_valid)
-             ? heading_.update(t_ns, att.attitude.yaw_rad, raw.yaw_rad, raw.sigma_angle_rad)
+             ? heading_.update(t_ns, att.attitude.yaw_rad, raw.yaw_rad, std::hypot(raw.sigma_angle_rad, raw.angle_bias_rad))
              : heading_.predict(t_ns, att.attitude.yaw_rad);
   }
-  const double mount_rad = cfg_.uncertainty.mount_deg * kDegToRad;
+  if (accepted && raw.yaw_valid) {
+    // The bias is a property of the scene (a band lies over the target for as long as
+    // the UAV hovers), its estimate from one frame's score is noisy: held at its peak,
+    // decaying with kAngleBiasHoldS, so that one good score does not clear it.
+    const double decay =
+        angle_bias_rad_ > 0.0 ? std::exp(-static_cast<double>(t_ns - angle_bias_t_ns_) * 1e-9 / kAngleBiasHoldS) : 0.0;
+    angle_bias_rad_ = std::max(raw.angle_bias_rad, angle_bias_rad_ * decay);
+    angle_bias_t_ns_ = t_ns;
+  }
+  // The filter averages the angle's white noise, not its bias: that stays in the σ.
+  // σ of the heading that no filtering reduces: the mount's yaw and the angle's bias.
+  const double yaw_floor_rad = std::hypot(cfg_.uncertainty.mount_deg * kDegToRad, predict_ ? angle_bias_rad_ : 0.0);
   const double vision_bias_now_m = have_vision_bias_ ? vision_bias_m_ : 0.0;
 
   // The finished measurement: with the filtered heading in the ray (yaw_source = vision)
@@ -300,7 +322,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
     if (filtered_yaw) {
       m.yaw_valid = true;
       m.yaw_rad = hd.yaw_rad;
-      sigma_yaw_m_rad = std::hypot(hd.sigma_rad, mount_rad);
+      sigma_yaw_m_rad = std::hypot(hd.sigma_rad, yaw_floor_rad);
     }
     if (filtered_yaw || filtered_height || predict_) {
       geometry::Attitude a = att.attitude;
@@ -418,7 +440,7 @@ const FrameResult& Pipeline::process(const cv::Mat& grey, std::int64_t t_ns) {
         // The heading goes on with the FC's yaw change.
         s.yaw_valid = true;
         s.yaw_rad = hd.yaw_rad;
-        f.sigma_yaw_rad = std::hypot(hd.sigma_rad, mount_rad);
+        f.sigma_yaw_rad = std::hypot(hd.sigma_rad, yaw_floor_rad);
       }
       f.height_source = last_source_;
       f.target = TargetKind::none;

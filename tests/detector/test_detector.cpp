@@ -172,6 +172,45 @@ TEST(Detector, FindsAndTracksTargetUnderAShadowBand) {
   }
 }
 
+// A mast's shadow over part of a small target (issue 10; a hover at 150–250 m), a quarter
+// of the side wide and 45 % dark: the band pulled the centre and size estimates and, at
+// these sizes, the rotation (before the clipped pose refinement: 2–4.6° on the first
+// three 16-px cases, one of the 18 not found; after: 0.1–1.9°, median 1.0°, centre
+// within 0.21 px; the same scenes without the band: <= 0.23°).
+TEST(Detector, SmallTargetUnderAShadowBandKeepsItsAngle) {
+  const tvp::target::TargetSpec spec;
+  const int w = 320, h = 240;
+  cv::Mat img(h, w, CV_8UC1);
+  Detector det(spec, DetectorParams{}, w, h);
+  std::vector<double> a_err;
+  int cases = 0;
+  for (const double size : {16.0, 19.0, 24.0}) {
+    for (const double angle : {0.51, -2.1, 2.8}) {
+      for (const double offset : {0.05, 0.2}) {
+        ++cases;
+        SynthTarget t;
+        t.size_px = size;
+        t.angle_rad = angle;
+        t.centre_px = Eigen::Vector2d(160.3, 120.6);
+        SynthScene sc;
+        sc.seed = 70 + static_cast<std::uint64_t>(cases);
+        sc.blur_px = 0.8;
+        render_synth(img, spec, t, sc);
+        add_band_shadow(img, t.centre_px, size, angle + 0.7 * cases, offset, 0.25, 0.45);
+        det.reset();
+        const auto& d = det.detect(img, 0);
+        const std::string what = "size " + std::to_string(size) + " angle " + std::to_string(angle) + " offset " +
+                                 std::to_string(offset);
+        ASSERT_TRUE(d.found) << what;
+        EXPECT_LT((d.centre_px - t.centre_px).norm(), 0.3) << what;
+        a_err.push_back(std::abs(angle_diff(d.angle_rad, angle)) * 180 / kPi);
+        EXPECT_LT(a_err.back(), 2.5) << what;
+      }
+    }
+  }
+  EXPECT_LT(median(a_err), 1.2);
+}
+
 // Dusk (issue 10): white ~45 DN, black ~3 DN, the ground around as dark as the black, JPEG,
 // and a pole's shadow (~7 % of the side wide, 60 % dark) across the target and the whole
 // frame. The band joins the arrow to the dark ground through the white margin, so the

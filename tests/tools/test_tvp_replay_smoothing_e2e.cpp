@@ -91,6 +91,26 @@ TEST(SmoothingE2E, HeadingNoiseAt220m) {
   EXPECT_LE(band(s, 150.0)["horizontal_m"]["p95"].get<double>(), 1.10 * floor_p95);
 }
 
+TEST(SmoothingE2E, HeadingUnderAMastShadowAt220m) {
+  // The same 19-px target with a mast's shadow over a quarter of it (this seed: across
+  // the arrow's side). The band pulled the centre and size estimates and with them the
+  // rotation: a −2.5° bias for the whole hover, which no filter averages out, with a σ of
+  // 0.65° (4 % of the headings within 3σ) and the horizontal p95 at 1.13× the floor. The
+  // detector now refines such a pose by the clipped correlation (src/detector/README.md,
+  // part F).
+  const fs::path rec = render("hover220_shadow",
+                              "--scenario hover --height-m 220 --width 1920 --height 1080 --duration-s 2 --fps 15 "
+                              "--shadow-on-target --seed 502");
+  const json s = replay(rec, "hover220_shadow.out", "--quiet");
+  ASSERT_FALSE(s.is_null());
+  EXPECT_GE(s["availability"].get<double>(), 0.99);
+  EXPECT_LE(stat(s, "heading_deg", "rms"), 0.3);  // the bar at 220 m
+  EXPECT_GE(s["reference"]["within_3sigma_yaw"].get<double>(), 0.95);
+  EXPECT_GE(s["reference"]["within_3sigma"].get<double>(), 0.95);
+  const double floor_p95 = band(s, 150.0)["horizontal_floor_m"]["p95"].get<double>();
+  EXPECT_LE(band(s, 150.0)["horizontal_m"]["p95"].get<double>(), 1.10 * floor_p95);
+}
+
 TEST(SmoothingE2E, HeightAt50mFromBaroAndVision) {
   // 50 m with ±10° rocking; the paper's baro model is ±2.3 m here (this seed: ~1 m RMS),
   // the target (41 px at 960×540) measures the height to ~0.1 %.

@@ -6,6 +6,7 @@
 // detect() does not touch the heap. Not thread-safe: one Detector per camera thread.
 // Design rationale and measured figures: src/detector/README.md.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -198,6 +199,15 @@ struct StageTimings {
   int decimation = 1;  ///< decimation factor used this frame
 };
 
+/// The correlation score of a clean, sharp target of this apparent side: 0.98–1.0 on the
+/// renderer, a little less below ~16 px where blur takes the white margin's contrast. How
+/// far a detection falls below it measures what is wrong with the view (a shadow band
+/// over the target, a worn print, ground in the disc): the detector refines such poses
+/// by the clipped correlation, the pipeline widens the heading's σ by it.
+inline double clean_score(double size_px) noexcept {
+  return size_px > 0 ? std::min(0.99, 0.995 - 0.18 / size_px) : 0.99;
+}
+
 struct Detection {
   bool found = false;
   TargetKind target = TargetKind::none;  ///< which target this result is
@@ -207,7 +217,7 @@ struct Detection {
   /// right (+u), (−π, π].
   double angle_rad = 0;
   double size_px = 0;   ///< apparent side of the detected target's square extent, px
-  double score = 0;     ///< normalised correlation [−1, 1]
+  double score = 0;     ///< normalised correlation [−1, 1] (clipped, when the clipped correlation refined the pose)
   double area_px2 = 0;  ///< apparent area of the detected target's extent, px² (size²)
   /// eq. 6 ratio used this frame: the big target's pixel area / height, px²/m (0 = unknown).
   double switch_ratio = 0;

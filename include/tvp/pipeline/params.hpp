@@ -167,6 +167,13 @@ struct UncertaintyConfig {
   /// heading's σ is target_angle_deg_px / size_px (the edges' noise averages out over a
   /// larger target), combined with mount_deg for the camera's yaw misalignment.
   double target_angle_deg_px = 12.0;
+  /// Systematic part of the target angle's error, deg·px per unit of correlation-score
+  /// deficit (how far the score falls below a clean target's, see Pipeline::measure). A
+  /// shadow band over part of a small target (a mast, the tether) biases the angle by up
+  /// to ~100 deg·px / size while the score falls 0.01–0.09 below a clean target's
+  /// (`eval_detector --band-frames`, src/detector/README.md); the band is fixed over a
+  /// hover, so the heading filter cannot average it out: it stays in the output's σ.
+  double target_angle_score_deg_px = 2000.0;
 
   /// The geometric sources in radians and pixels (height_m is set per fix by the pipeline).
   geometry::ErrorSources sources() const noexcept;
@@ -182,6 +189,7 @@ void visit_params(V& v, UncertaintyConfig& u) {
   v.number("baro_fraction", u.baro_fraction, at_least(0.0));
   v.number("size_px", u.size_px, at_least(0.0));
   v.number("target_angle_deg_px", u.target_angle_deg_px, at_least(0.0));
+  v.number("target_angle_score_deg_px", u.target_angle_score_deg_px, at_least(0.0));
 }
 
 /// Each throws tvp::ParamError naming the key of its section.

@@ -71,6 +71,7 @@ struct RawMeasurement {
   double sigma_h_m = 0.0, sigma_v_m = 0.0;
   double sigma_yaw_rad = 0.0;  ///< of yaw_rad: the target angle's σ and the mount's yaw
   double sigma_angle_rad = 0.0;  ///< the target angle's σ alone (white: what the heading filter averages)
+  double angle_bias_rad = 0.0;   ///< its systematic σ (a low correlation score; not averaged)
   bool vision_height = false;    ///< the target's size gave a height (vision_height_m)
   double vision_height_m = 0.0;
   double vision_sigma_m = 0.0;   ///< its white σ ([height] vision_noise_px)
@@ -146,6 +147,8 @@ class Pipeline {
   /// the learned baro bias, for about [height] baro_bias_time_s).
   std::int64_t vision_bias_t_ns_ = 0;
   double vision_bias_m_ = 0.0;
+  double angle_bias_rad_ = 0.0;     ///< held systematic σ of the vision heading (RawMeasurement::angle_bias_rad)
+  std::int64_t angle_bias_t_ns_ = 0;  ///< when it was last updated
   bool have_vision_bias_ = false;
   FrameResult result_;
   /// Last fresh measurement (for the detector's height hint).
