@@ -168,9 +168,9 @@ struct UncertaintyConfig {
   /// larger target), combined with mount_deg for the camera's yaw misalignment.
   double target_angle_deg_px = 12.0;
   /// Systematic part of the target angle's error, deg·px per unit of correlation-score
-  /// deficit (how far the score falls below a clean target's, see Pipeline::measure). A
-  /// shadow band over part of a small target (a mast, the tether) biases the angle by up
-  /// to ~100 deg·px / size while the score falls 0.01–0.09 below a clean target's
+  /// deficit (how far the score falls below detector::clean_score). A shadow band over
+  /// part of a small target (a mast, the tether) still biases the angle by up to ~50
+  /// deg·px / size after the detector's clipped pose refinement, and lowers the score
   /// (`eval_detector --band-frames`, src/detector/README.md); the band is fixed over a
   /// hover, so the heading filter cannot average it out: it stays in the output's σ.
   double target_angle_score_deg_px = 2000.0;
