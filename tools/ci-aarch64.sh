@@ -36,7 +36,7 @@ qemu=(qemu-aarch64 -L "$TVP_SYSROOT")
 sim=build/ci/tools/tvp-sim/tvp-sim
 replay_native=build/ci/tools/tvp-replay/tvp-replay
 replay_arm=build/aarch64/tools/tvp-replay/tvp-replay
-[ -x "$sim" ] && [ -x "$replay_native" ] || cmake --build --preset ci --target tvp-sim tvp-replay
+[ -x "$sim" ] && [ -x "$replay_native" ] || { cmake --preset ci >/dev/null && cmake --build --preset ci --target tvp-sim tvp-replay; }
 work=build/aarch64/cross-replay
 rm -rf "$work"
 mkdir -p "$work"

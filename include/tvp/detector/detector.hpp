@@ -76,10 +76,13 @@ struct DetectorParams {
   /// Dark area / bounding-box area. The arrow is 0.42 (axis-aligned) … 0.61 (45°).
   double min_fill = 0.22;
   double max_fill = 0.90;
-  /// Mean depth of a component below its threshold, DN. The arrow is about half the
-  /// target's white−black difference below it; ground texture mostly a few DN. Higher =
-  /// fewer candidates on textured ground, but loses low-contrast (shadowed, hazy) targets.
-  double min_depth_dn = 12.0;
+  /// Mean depth of a component below its threshold, DN. The arrow is about
+  /// threshold_fraction (0.35) of the target's white−black difference below it; ground
+  /// texture mostly a few DN. Higher = fewer candidates on textured ground, but loses
+  /// low-contrast (dusk, shadowed, hazy) targets: 12 lost big targets whose white was
+  /// 30–35 DN at dusk (contrast ~28 DN, depth ~10 DN); 8 finds them with no detection on
+  /// 1000 target-free frames and +0.1–0.5 % instructions (src/detector/README.md).
+  double min_depth_dn = 8.0;
   /// At most this many components (deepest first) are matched per frame; bounds the
   /// time on heavily textured ground.
   int max_candidates = 32;
