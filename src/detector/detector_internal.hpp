@@ -75,8 +75,10 @@ inline constexpr double kShadowHopeless = 0.1;
 inline constexpr double kClipLevel = 0.5;
 // Pose refinement by the clipped correlation (refine_pose_clipped): for candidates whose
 // score falls more than kClipDeficit below a clean target's (detector::clean_score),
-// below kClipMaxSizePx (larger ones have the shadow-band path and the homography).
+// below kClipMaxSizePx (larger ones have the shadow-band path and the homography) and no
+// more than kClipHopeless below min_score ...
 inline constexpr double kClipDeficit = 0.004;
+inline constexpr double kClipMaxSizePx = 64.0;
 inline constexpr double kClipHopeless = 0.1;
 // ... and the search stops when the clipped score at the starting pose is this far below
 // min_score.
@@ -91,7 +93,6 @@ inline constexpr double kClipMaxSizeChange = 0.06;
 // Below this side (px) the size is left alone: blur as wide as the white margin makes the
 // clipped templates' scale unreliable (a 12-px target with 3 px of blur shrank by 16 %).
 inline constexpr double kClipMinSizeSearchPx = 16.0;
-inline constexpr double kClipMaxSizePx = 64.0;
 
 // ---- pixel access (used by every step) ------------------------------------------------
 
