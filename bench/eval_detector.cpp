@@ -120,6 +120,17 @@ Truth truth_for(const geo::CameraModel& cam, const geo::Mount& mount, const sim:
   return t;
 }
 
+/// A hover over the target seen anywhere in the middle 60 % of the view at height h:
+/// roll/pitch up to ±tilt_deg, any yaw. Draws five numbers from rng (parts D and F).
+template <class Rng, class Dist>
+sim::Pose random_hover_view(Rng& rng, Dist& U, double h, double tilt_deg, int width, int height, double fx) {
+  sim::Pose pose;
+  pose.attitude = {(2 * U(rng) - 1) * tilt_deg * kDeg, (2 * U(rng) - 1) * tilt_deg * kDeg, (2 * U(rng) - 1) * kPi};
+  const double fx_m = h * 0.5 * width / fx * 0.6, fy_m = h * 0.5 * height / fx * 0.6;
+  pose.uav_from_target_ned_m = {(2 * U(rng) - 1) * fy_m, (2 * U(rng) - 1) * fx_m, -h};
+  return pose;
+}
+
 struct Bin {
   int n = 0, found = 0;
 };
@@ -394,10 +405,7 @@ int main(int argc, char** argv) {
       if (dusk_size > 0) size = dusk_size;
       const double h = fx * spec.big_size_m / size;
       const double heading = 2 * kPi * U(rng);
-      sim::Pose pose;
-      pose.attitude = {(2 * U(rng) - 1) * 5 * kDeg, (2 * U(rng) - 1) * 5 * kDeg, (2 * U(rng) - 1) * kPi};
-      const double fx_m = h * 0.5 * width / fx * 0.6, fy_m = h * 0.5 * height / fx * 0.6;
-      pose.uav_from_target_ned_m = {(2 * U(rng) - 1) * fy_m, (2 * U(rng) - 1) * fx_m, -h};
+      const sim::Pose pose = random_hover_view(rng, U, h, 5.0, width, height, fx);
       const Truth t = truth_for(cam, mount, pose, heading, spec.big_size_m);
       if (!t.ok || !t.fully_inside) continue;
       sim::RenderOptions rd = ro;
@@ -548,10 +556,7 @@ int main(int argc, char** argv) {
       const double size = band_min_px * std::pow(band_max_px / band_min_px, U(rng));
       const double h = fx * spec.big_size_m / size;
       const double heading = 2 * kPi * U(rng);
-      sim::Pose pose;
-      pose.attitude = {(2 * U(rng) - 1) * 3 * kDeg, (2 * U(rng) - 1) * 3 * kDeg, (2 * U(rng) - 1) * kPi};
-      const double fx_m = h * 0.5 * width / fx * 0.6, fy_m = h * 0.5 * height / fx * 0.6;
-      pose.uav_from_target_ned_m = {(2 * U(rng) - 1) * fy_m, (2 * U(rng) - 1) * fx_m, -h};
+      const sim::Pose pose = random_hover_view(rng, U, h, 3.0, width, height, fx);
       const Truth t = truth_for(cam, mount, pose, heading, spec.big_size_m);
       if (!t.ok || !t.fully_inside) continue;
       // Band: 0.1–band_max_width of the side wide, its centre line up to 0.4 side from
