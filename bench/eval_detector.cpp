@@ -393,7 +393,7 @@ int main(int argc, char** argv) {
         const double edges[] = {30, 60, 120, 251};
     Bin bins[3];
     int false_det = 0, n_free = 0;
-    std::vector<double> c_err;
+    std::vector<double> c_err, a_err, s_err;  // px, degrees, % of the side
     for (int i = 0; i < dusk_frames; ++i) {
       double white = 30.0 * std::pow(250.0 / 30.0, U(rng));  // DN of the target's white
       double noise = 1.0 + 4.0 * U(rng);
@@ -447,6 +447,11 @@ int main(int argc, char** argv) {
           if (ok) {
             ++bin.found;
             c_err.push_back(ce);
+            a_err.push_back(std::abs(wrap(d.angle_rad - t.angle_rad)) / kDeg);
+            // (The nested small target, when the detector reports it, is concentric.)
+            const double s_true =
+                d.target == tvp::TargetKind::small ? t.size_px * spec.small_size_m / spec.big_size_m : t.size_px;
+            s_err.push_back(100.0 * std::abs(d.size_px / s_true - 1.0));
           } else {
             if (!dump_dir.empty()) cv::imwrite(dump_dir + "/dusk_miss_" + std::to_string(i) + ".png", img);
             if (verbose) {
@@ -469,8 +474,10 @@ int main(int argc, char** argv) {
       std::printf(" white [%3.0f,%3.0f) DN %d/%d", edges[b], edges[b + 1], bins[b].found, bins[b].n);
       avail_ok = avail_ok && (bins[b].n == 0 || bins[b].found >= 0.95 * bins[b].n);
     }
-    std::printf("; centre error median %.3f px; target-free: %d detections in %d frames (bar 0)\n",
-                quantile(c_err, 0.5), false_det, n_free);
+    std::printf("; centre error median %.3f p95 %.3f px, angle error median %.2f p95 %.2f deg, size error median"
+                " %.2f p95 %.2f %%; target-free: %d detections in %d frames (bar 0)\n",
+                quantile(c_err, 0.5), quantile(c_err, 0.95), quantile(a_err, 0.5), quantile(a_err, 0.95),
+                quantile(s_err, 0.5), quantile(s_err, 0.95), false_det, n_free);
     pass = pass && avail_ok && false_det == 0;
   }
 

@@ -73,7 +73,28 @@ inline constexpr double kShadowHopeless = 0.1;
 // of the contrast above black, so a white margin shadowed by up to 1 − kClipLevel reads
 // as lit white and only the lower half of each edge's ramp carries the pose.
 inline constexpr double kClipLevel = 0.5;
-// Pose refinement by the clipped correlation (refine_pose_clipped): for candidates whose
+// Band-masked correlation (Samples::band_masked, TemplateBank::mask_band): a template-
+// white sample reading below kBandDarkLevel of the contrast lies under the band; the band
+// is taken when such samples are between kBandMinShare and kBandMaxShare of the template's
+// white ones and lie along a strip at most kBandMaxWidth wide (side units; a pole's shadow
+// is a few px, ≲ 0.15 of a 60-px target) that crosses at least kBandMinSpan of the disc,
+// inside which (without its margins) at least kBandMinInside of the template's white reads
+// dark (under a band: 0.72–1.0; dark ground texture and dark squares that scored near
+// min_score: 0.10–0.35). Tried for candidates from kShadowMinSizePx up whose
+// score is at most kBandHopeless below min_score and kBandDeficit below a clean target's;
+// taken at kBandExtraScore above min_score (the strip is three more free parameters: under
+// a band the rest scored 0.925–0.984, target-free candidates that reached min_score
+// 0.881–0.903) and kBandGain above the score with the strip.
+inline constexpr double kBandDarkLevel = 0.4;
+inline constexpr double kBandMinShare = 0.015, kBandMaxShare = 0.35;
+inline constexpr double kBandMaxWidth = 0.3;
+inline constexpr double kBandMinSpan = 0.5;
+inline constexpr double kBandMinInside = 0.6;
+inline constexpr double kBandHopeless = 0.12;
+inline constexpr double kBandExtraScore = 0.03;
+inline constexpr double kBandDeficit = 0.01;
+inline constexpr double kBandGain = 0.02;
+// Pose refinement by the clipped correlation (refine_pose, Samples::clipped): for candidates whose
 // score falls more than kClipDeficit below a clean target's (detector::clean_score),
 // below kClipMaxSizePx (larger ones have the shadow-band path and the homography) and no
 // more than kClipHopeless below min_score ...
@@ -226,11 +247,13 @@ class Segmenter {
   const cv::Rect& region() const noexcept { return region_; }
   int decimation() const noexcept { return dec_; }
 
-  /// Smallest-area rectangle round component i's pixels (rotating calipers over its
-  /// convex hull), full-resolution px: its centre and mean side, less the max-decimation's
-  /// dilation of bright areas, and the share of its convex hull the component fills. False
-  /// when degenerate or when its sides differ by more than max_aspect.
-  bool enclosing_square(int i, double max_aspect, Eigen::Vector2d& centre, double& side, double& fill) noexcept;
+  /// Smallest-area rectangle round the pixels of component i, and of component i2 too when
+  /// i2 ≥ 0 (rotating calipers over their convex hull), full-resolution px: its centre and
+  /// mean side, less the max-decimation's dilation of bright areas, and the share of the
+  /// convex hull the component(s) fill. False when degenerate or when its sides differ by
+  /// more than max_aspect.
+  bool enclosing_square(int i, int i2, double max_aspect, Eigen::Vector2d& centre, double& side,
+                        double& fill) noexcept;
 
   int component_count() const noexcept { return n_comps_; }
   const Component& component(int i) const noexcept { return comps_[static_cast<std::size_t>(i)]; }
@@ -326,8 +349,10 @@ bool dark_core_centre(const cv::Mat& grey, const DetectorParams& p, Candidate& c
 /// How correlate() samples the disc: raw grey levels; soft-binarised against the tile
 /// thresholds (a shadow edge); leaving out samples between the black and white levels
 /// (a shadow band that darkens part of the white margin); or clipped at kClipLevel of the
-/// contrast and correlated with templates clipped alike (a band over a small target).
-enum class Samples : std::uint8_t { raw, local_levels, shadow_robust, clipped };
+/// contrast and correlated with templates clipped alike (a band over a small target); or
+/// leaving out the straight strip TemplateBank::mask_band() found (a band dark enough to
+/// read as black).
+enum class Samples : std::uint8_t { raw, local_levels, shadow_robust, clipped, band_masked };
 
 class TemplateBank {
  public:
@@ -344,6 +369,12 @@ class TemplateBank {
   /// Correlation of the unrotated template with the image sampled through the candidate's
   /// homography (an oblique view).
   double correlate_homography(const cv::Mat& grey, const Candidate& cand) noexcept;
+  /// A band across the target dark enough to read as black: at cand's pose, the samples
+  /// the template has white that read darker than kBandDarkLevel of the contrast. When
+  /// they lie along one straight strip (kBandMaxWidth wide at most, crossing kBandMinSpan
+  /// of the disc), the strip (in template coordinates) is what Samples::band_masked
+  /// leaves out, and true. False (and no strip) when they do not.
+  bool mask_band(const cv::Mat& grey, const Candidate& cand) noexcept;
 
  private:
   int template_px_;
@@ -353,7 +384,8 @@ class TemplateBank {
   std::vector<float> bank_;             // n_angles_ × mask_n_ normalised templates
   std::vector<float> bank_clipped_;     // the same, clipped at kClipLevel before normalising
   std::vector<float> sample_;
-  std::vector<float> keep_;  // 1 = sample used by the shadow-robust correlation
+  std::vector<float> keep_;       // 1 = sample used by the shadow-robust correlation
+  std::vector<float> band_keep_;  // 1 = sample outside mask_band()'s strip
   std::vector<double> scores_;
 };
 

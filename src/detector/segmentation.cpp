@@ -332,20 +332,25 @@ void Segmenter::label(Polarity polarity) {
   for (int i = 0; i < n_runs_; ++i) comp_of_root_[static_cast<std::size_t>(find(i))] = -1;
 }
 
-bool Segmenter::enclosing_square(int i, double max_aspect, Eigen::Vector2d& centre, double& side,
+bool Segmenter::enclosing_square(int i, int i2, double max_aspect, Eigen::Vector2d& centre, double& side,
                                  double& fill) noexcept {
-  // Per row of the component, the centres of its leftmost and rightmost blocks, in
+  // Per row of the component(s), the centres of the leftmost and rightmost blocks, in
   // (row, column) order: the hull's input, sorted without a sort. (Block corners would
   // stick out of a slanted edge's staircase by up to half a block diagonal.)
   std::size_t n = 0;
   const Component& comp = comps_[static_cast<std::size_t>(i)];
-  for (int y = comp.y0; y <= comp.y1; ++y) {
+  const Component* other = i2 >= 0 ? &comps_[static_cast<std::size_t>(i2)] : nullptr;
+  const int y_first = other ? std::min(comp.y0, other->y0) : comp.y0;
+  const int y_last = other ? std::max(comp.y1, other->y1) : comp.y1;
+  const std::int64_t comp_area = comp.area + (other ? other->area : 0);
+  for (int y = y_first; y <= y_last; ++y) {
     // (After a truncated labelling the later rows' starts are stale: stay within the runs.)
     const int k_begin = std::min(n_runs_, row_start_[static_cast<std::size_t>(y)]);
     const int k_end = std::min(n_runs_, row_start_[static_cast<std::size_t>(y + 1)]);
     int lo = -1, hi = -1;
     for (int k = k_begin; k < k_end; ++k) {
-      if (run_comp_[static_cast<std::size_t>(k)] != i) continue;
+      const int rc = run_comp_[static_cast<std::size_t>(k)];
+      if (rc != i && rc != i2) continue;
       const Run& r = runs_[static_cast<std::size_t>(k)];
       if (lo < 0) lo = r.c0;
       hi = r.c1 - 1;
@@ -378,7 +383,7 @@ bool Segmenter::enclosing_square(int i, double max_aspect, Eigen::Vector2d& cent
   double perimeter = 0;
   for (std::size_t j = 0; j < h; ++j) perimeter += (hull_[j + 1] - hull_[j]).norm();
   const double hull_area = 0.5 * std::abs(twice_area) + 0.5 * dec_ * perimeter + dec_ * dec_;
-  fill = static_cast<double>(comp.area) * dec_ * dec_ / hull_area;
+  fill = static_cast<double>(comp_area) * dec_ * dec_ / hull_area;
   // Rotating calipers: the smallest-area enclosing rectangle has a side on a hull edge.
   double best_area = std::numeric_limits<double>::infinity();
   double wa = 0, wb = 0;

@@ -35,6 +35,7 @@ TemplateBank::TemplateBank(const DetectorParams& p, const target::TargetSpec& sp
   bank_clipped_.resize(bank_.size());
   sample_.resize(static_cast<std::size_t>(mask_n_));
   keep_.resize(static_cast<std::size_t>(mask_n_));
+  band_keep_.assign(static_cast<std::size_t>(mask_n_), 1.0f);
   scores_.resize(static_cast<std::size_t>(n_angles_));
   cv::Mat raster(n, n, CV_32F);
   constexpr int ss = 4;
@@ -115,6 +116,67 @@ double TemplateBank::correlate_homography(const cv::Mat& grey, const Candidate& 
   return acc / mask_n_;
 }
 
+// The band's samples (template white, read dark) as points (u, v) of the template grid:
+// their principal axes give the strip's direction, its width (a uniform strip of width w
+// has σ = w/√12 across) and how far it runs. The strip left out is that width plus a
+// template pixel each side (the band's blurred edges). Inside it, most of the template's
+// white must read dark: dark samples scattered over the disc (ground texture, a dark
+// square whose corners stick out of the arrow) have a wide principal axis across which
+// the strip holds mostly lit white.
+bool TemplateBank::mask_band(const cv::Mat& grey, const Candidate& cand) noexcept {
+  const int k = ((static_cast<int>(std::lround(cand.angle_rad * n_angles_ / (2 * kPi))) % n_angles_) + n_angles_) %
+                n_angles_;
+  const float* t = &bank_[static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_)];
+  const double s = cand.size_px, cx = cand.centre_px.x(), cy = cand.centre_px.y();
+  const double dark_below = cand.black + kBandDarkLevel * (cand.white - cand.black);
+  // A normalised template sample is ≈ +0.56 on white, −1.8 on black (24 % dark): > 0.4 is
+  // white away from the blurred edges.
+  constexpr float kWhite = 0.4f;
+  // sample_ as scratch: 0 = template not white, 1 = white read lit, 2 = white read dark.
+  int n_white = 0, n_dark = 0;
+  double su = 0, sv = 0, suu = 0, suv = 0, svv = 0;
+  for (int m = 0; m < mask_n_; ++m) {
+    float& state = sample_[static_cast<std::size_t>(m)];
+    state = 0;
+    if (t[m] < kWhite) continue;
+    ++n_white;
+    const double u = mask_u_[static_cast<std::size_t>(m)], v = mask_v_[static_cast<std::size_t>(m)];
+    state = 1;
+    if (sample_bilinear(grey, cx + u * s, cy + v * s) >= dark_below) continue;
+    state = 2;
+    ++n_dark;
+    su += u;
+    sv += v;
+    suu += u * u;
+    suv += u * v;
+    svv += v * v;
+  }
+  if (n_dark < kBandMinShare * n_white || n_dark > kBandMaxShare * n_white) return false;
+  const double mu = su / n_dark, mv = sv / n_dark;
+  const double cuu = suu / n_dark - mu * mu, cuv = suv / n_dark - mu * mv, cvv = svv / n_dark - mv * mv;
+  const double phi = 0.5 * std::atan2(2 * cuv, cuu - cvv);  // the strip's direction
+  const double du = std::cos(phi), dv = std::sin(phi);
+  const double half_sum = 0.5 * (cuu + cvv), half_diff = std::hypot(0.5 * (cuu - cvv), cuv);
+  const double var_along = half_sum + half_diff, var_across = std::max(0.0, half_sum - half_diff);
+  const double width = std::sqrt(12.0 * var_across), span = std::sqrt(12.0 * var_along);
+  if (width > kBandMaxWidth || span < kBandMinSpan) return false;
+  const double d0 = -dv * mu + du * mv;  // the strip's offset across it
+  const double half = 0.5 * width + 1.0 / template_px_;
+  int n_keep = 0, white_inside = 0, dark_inside = 0;
+  for (int m = 0; m < mask_n_; ++m) {
+    const double d = -dv * mask_u_[static_cast<std::size_t>(m)] + du * mask_v_[static_cast<std::size_t>(m)];
+    const bool keep = std::abs(d - d0) > half;
+    band_keep_[static_cast<std::size_t>(m)] = keep ? 1.0f : 0.0f;
+    n_keep += keep ? 1 : 0;
+    if (std::abs(d - d0) <= 0.5 * width) {  // the strip without its margins
+      const float state = sample_[static_cast<std::size_t>(m)];
+      white_inside += state > 0 ? 1 : 0;
+      dark_inside += state > 1 ? 1 : 0;
+    }
+  }
+  return n_keep >= kShadowMinKept * mask_n_ && dark_inside >= kBandMinInside * white_inside;
+}
+
 // Resample the candidate's disc to the template grid, normalise (eq. 2) and correlate with
 // the rotated bank (eq. 3–4): coarse pass, then the neighbouring rotations, then a parabola.
 // With local_levels, each sample is first soft-binarised against its tile's threshold,
@@ -126,6 +188,8 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
                              bool near) noexcept {
   const bool local_levels = mode == Samples::local_levels;
   const bool shadow_robust = mode == Samples::shadow_robust;
+  const bool band_masked = mode == Samples::band_masked;
+  const bool masked = shadow_robust || band_masked;  // eq. 2–4 over a subset of the samples
   const bool clipped = mode == Samples::clipped;
   const float* bank = clipped ? bank_clipped_.data() : bank_.data();
   const double clip_dn = cand.black + kClipLevel * (cand.white - cand.black);
@@ -160,10 +224,11 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
       v = std::clamp((v - t) / soft_delta, -1.0, 1.0);
     }
     sample_[static_cast<std::size_t>(m)] = static_cast<float>(v);
-    if (shadow_robust) {
+    if (masked) {
       // Neither clearly black nor clearly white: a shadowed white (or a blurred edge,
-      // dropped symmetrically on both sides of it). Left out of eq. 2–4.
-      const bool keep = v <= keep_lo || v >= keep_hi;
+      // dropped symmetrically on both sides of it); or inside the band's strip. Left out
+      // of eq. 2–4.
+      const bool keep = band_masked ? band_keep_[static_cast<std::size_t>(m)] > 0 : v <= keep_lo || v >= keep_hi;
       keep_[static_cast<std::size_t>(m)] = keep ? 1.0f : 0.0f;
       if (!keep) continue;
       ++n_keep;
@@ -172,8 +237,8 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
     sum2 += v * v;
   }
   cand.score = -1;
-  if (shadow_robust && n_keep < kShadowMinKept * mask_n_) return;
-  const double n_used = shadow_robust ? static_cast<double>(n_keep) : static_cast<double>(mask_n_);
+  if (masked && n_keep < kShadowMinKept * mask_n_) return;
+  const double n_used = masked ? static_cast<double>(n_keep) : static_cast<double>(mask_n_);
   const double mean = sum / n_used;
   const double var = sum2 / n_used - mean * mean;
   if (var <= 1e-6) return;
@@ -182,13 +247,13 @@ void TemplateBank::correlate(const cv::Mat& grey, const Segmenter& seg, Candidat
   for (int m = 0; m < mask_n_; ++m) {
     float& f = sample_[static_cast<std::size_t>(m)];
     f = (f - fmean) * inv_sd;
-    if (shadow_robust) f *= keep_[static_cast<std::size_t>(m)];
+    if (masked) f *= keep_[static_cast<std::size_t>(m)];
   }
   const auto score_at = [&](int k) {
     k = ((k % n_angles_) + n_angles_) % n_angles_;
     const float* t = bank + static_cast<std::size_t>(k) * static_cast<std::size_t>(mask_n_);
     const float* f = sample_.data();
-    if (shadow_robust) {
+    if (masked) {
       // Normalised correlation over the kept samples only: the template's mean and
       // variance over that subset differ per rotation.
       const float* w = keep_.data();

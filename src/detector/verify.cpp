@@ -21,22 +21,37 @@ constexpr double kBrightMaxAspect = 1.5;
 // Accepted share of the outline's hull the white margin fills, relative to its share of a
 // clean target (see verify_bright_components).
 constexpr double kBrightFillLow = 0.7, kBrightFillHigh = 1.15;
+// Two bright pieces (a band across the whole target cuts its margin in two): the pieces
+// tried (brightest first), the smallest piece relative to the bright seeds' smallest
+// target, the widest gap between their boxes (a share of the pair's box: the band) and
+// the largest ratio of their mean brightness above the threshold (both are the same lit white).
+constexpr int kPairPieces = 12;
+constexpr double kPairMinPiece = 0.4, kPairMaxGap = 0.3, kPairMaxDepthRatio = 2.5;
 
 /// refine: the darkness-mass refinement's centre and side; keep: the seed's (an outline
 /// fit), with only the levels and the nest from the refinement.
 enum class Seed : std::uint8_t { refine, keep };
 
-/// The pose (centre, rotation, size) that maximises the clipped correlation, from
-/// cand's: a 3×3 search of the centre, three times with the step halved, each point's
-/// score at its best rotation near the current one, then the size. Sets cand's pose and
-/// its clipped score.
-void refine_pose_clipped(VerifyContext& ctx, Candidate& cand);
+/// The pose (centre, rotation, size) that maximises the correlation sampled by mode
+/// (clipped, band_masked), from cand's: a 3×3 search of the centre, with the step halved
+/// once the best point lies inside, each point's score at its best rotation near the
+/// current one, then the size. Sets cand's pose and its score in that mode; stops at the
+/// start when that score is kClipHopelessStart below min_score.
+void refine_pose(VerifyContext& ctx, Candidate& cand, Samples mode);
 
 /// Refines, correlates (with the retries for marginal scores and the homography
 /// fallback) and appends one candidate to ctx.verified unless it duplicates one there.
 /// c_fallback/s_fallback stand in when the refinement fails.
 void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, const Eigen::Vector2d& c_fallback,
                  double s_fallback, Seed how);
+
+/// Verifies the outline of bright component a (and b too when b ≥ 0) as a target's
+/// extent, when it is about square, in [s_lo, s_hi] and filled like a white margin.
+void verify_outline(VerifyContext& ctx, Segmenter& seg, int a, int b, double s_lo, double s_hi);
+
+/// When no single bright component verified: pairs of them (a band across the whole
+/// target cuts its white margin in two), each pair's union by verify_outline.
+void verify_bright_pairs(VerifyContext& ctx, Segmenter& seg, double s_lo, double s_hi);
 
 }  // namespace
 
@@ -133,25 +148,73 @@ void verify_bright_components(VerifyContext& ctx, Segmenter& seg, double s_lo, d
                       const Component& cb = seg.component(b);
                       return ca.depth * cb.area > cb.depth * ca.area;  // brightest first
                     });
-  for (int q = 0; q < n_eval; ++q) {
-    Eigen::Vector2d centre;
-    double side = 0, fill = 0;
-    if (!seg.enclosing_square(ctx.cand_idx[static_cast<std::size_t>(q)], kBrightMaxAspect, centre, side, fill)) continue;
-    if (side < s_lo || side > s_hi) continue;
-    // The margin fills 1 − kDarkAreaFraction (0.76) of the extent; a band takes up to a
-    // fifth of that, decimation and blur add a little. Solid white (roofs, signs) fills ~1.
-    const double white_share = 1.0 - target::kDarkAreaFraction;
-    if (fill < kBrightFillLow * white_share || fill > kBrightFillHigh * white_share) continue;
-    // The darkness mass usually sharpens the outline's estimate; a dark apron pulls it off
-    // the target, and then the outline's own is tried.
-    const int before = ctx.n_verified;
-    verify_seed(ctx, centre, side, centre, side, Seed::refine);
-    if (ctx.n_verified == before) verify_seed(ctx, centre, side, centre, side, Seed::keep);
-  }
+  for (int q = 0; q < n_eval; ++q) verify_outline(ctx, seg, ctx.cand_idx[static_cast<std::size_t>(q)], -1, s_lo, s_hi);
+  if (ctx.n_verified == 0) verify_bright_pairs(ctx, seg, s_lo, s_hi);
   ctx.timings.match_ms += ms_since(t_match);
 }
 
 namespace {
+
+void verify_outline(VerifyContext& ctx, Segmenter& seg, int a, int b, double s_lo, double s_hi) {
+  Eigen::Vector2d centre;
+  double side = 0, fill = 0;
+  if (!seg.enclosing_square(a, b, kBrightMaxAspect, centre, side, fill)) return;
+  if (side < s_lo || side > s_hi) return;
+  // The margin fills 1 − kDarkAreaFraction (0.76) of the extent; a band takes up to a
+  // fifth of that, decimation and blur add a little. Solid white (roofs, signs) fills ~1.
+  const double white_share = 1.0 - target::kDarkAreaFraction;
+  if (fill < kBrightFillLow * white_share || fill > kBrightFillHigh * white_share) return;
+  // The darkness mass usually sharpens the outline's estimate; a dark apron pulls it off
+  // the target, and then the outline's own is tried.
+  const int before = ctx.n_verified;
+  verify_seed(ctx, centre, side, centre, side, Seed::refine);
+  if (ctx.n_verified == before) verify_seed(ctx, centre, side, centre, side, Seed::keep);
+}
+
+void verify_bright_pairs(VerifyContext& ctx, Segmenter& seg, double s_lo, double s_hi) {
+  // A band across the whole target (a pole's shadow at dusk, dark enough that the white
+  // under it falls below the threshold) cuts the white margin into two pieces, each half
+  // a square with half the arrow as a notch: neither outline is square. Their union's is.
+  // Pieces: bright components that could be part of a target in the size range; pairs:
+  // boxes at most a band apart, of about the same brightness, together about square.
+  const DetectorParams& p = ctx.p;
+  const int dec = seg.decimation();
+  const double piece_min = kPairMinPiece * std::max(p.min_size_px, kBrightMinSizePx);
+  int n_pieces = 0;
+  for (int i = 0; i < seg.component_count(); ++i) {
+    const Component& c = seg.component(i);
+    const double box = std::max(c.x1 - c.x0 + 1, c.y1 - c.y0 + 1) * dec;
+    if (box < piece_min || box / std::numbers::sqrt2 > std::min(s_hi, 1.3 * p.max_size_px)) continue;
+    if (c.area < 6 || static_cast<double>(c.depth) < p.min_depth_dn * static_cast<double>(c.area)) continue;
+    ctx.cand_idx[static_cast<std::size_t>(n_pieces++)] = i;
+  }
+  const int n_eval = std::min(n_pieces, kPairPieces);
+  std::partial_sort(ctx.cand_idx.begin(), ctx.cand_idx.begin() + n_eval, ctx.cand_idx.begin() + n_pieces,
+                    [&](int a, int b) {
+                      const Component& ca = seg.component(a);
+                      const Component& cb = seg.component(b);
+                      return ca.depth * cb.area > cb.depth * ca.area;  // brightest first
+                    });
+  for (int qa = 0; qa < n_eval; ++qa) {
+    const int ia = ctx.cand_idx[static_cast<std::size_t>(qa)];
+    const Component& a = seg.component(ia);
+    for (int qb = qa + 1; qb < n_eval; ++qb) {
+      const int ib = ctx.cand_idx[static_cast<std::size_t>(qb)];
+      const Component& b = seg.component(ib);
+      // Decimated px: the pair's box, and the gap between the two boxes along each axis.
+      const int ux = std::max(a.x1, b.x1) - std::min(a.x0, b.x0) + 1;
+      const int uy = std::max(a.y1, b.y1) - std::min(a.y0, b.y0) + 1;
+      if (std::max(ux, uy) > kBrightMaxAspect * std::min(ux, uy)) continue;
+      const int gap = std::max({a.x0 - b.x1, b.x0 - a.x1, a.y0 - b.y1, b.y0 - a.y1, 0});
+      if (gap > kPairMaxGap * std::max(ux, uy) + 1) continue;
+      // Mean brightness above the threshold, DN (depth/area), within a factor of each other.
+      const double ma = static_cast<double>(a.depth) / static_cast<double>(a.area);
+      const double mb = static_cast<double>(b.depth) / static_cast<double>(b.area);
+      if (std::max(ma, mb) > kPairMaxDepthRatio * std::min(ma, mb)) continue;
+      verify_outline(ctx, seg, ia, ib, s_lo, s_hi);
+    }
+  }
+}
 
 void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, const Eigen::Vector2d& c_fallback,
                  double s_fallback, Seed how) {
@@ -258,11 +321,33 @@ void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, c
     if (cand.score >= p.min_score - kClipHopeless && cand.size_px < kClipMaxSizePx &&
         cand.score < clean_score(cand.size_px) - kClipDeficit) {
       Candidate alt = cand;
-      refine_pose_clipped(ctx, alt);
+      refine_pose(ctx, alt, Samples::clipped);
       if (alt.score >= cand.score + kClipGainPose && alt.score >= p.min_score) {
         if (alt.score < cand.score + kClipGainSize) alt.size_px = cand.size_px;
         cand = alt;
         clipped_pose = true;
+      }
+    }
+    // A band dark enough to read as black (a pole's shadow at dusk, 80–90 % dark) takes
+    // its strip's share out of eq. 2–4 in every mode above, pulls the centre (1–2 px on a
+    // 110-px target) and, through the edges it covers, the homography. When the template's
+    // white that reads dark lies along one strip, correlate without the strip and refine
+    // the pose so (the strip moves with the centre: a few px leave it on the band).
+    if (!shadowed && !clipped_pose && cand.size_px >= kShadowMinSizePx && cand.score >= p.min_score - kBandHopeless &&
+        cand.score < clean_score(cand.size_px) - kBandDeficit && ctx.bank.mask_band(grey, cand)) {
+      Candidate best;
+      best.score = -1;
+      for (const double s_try : {cand.size_px, s0}) {
+        Candidate a = cand;
+        a.size_px = s_try;
+        ctx.bank.correlate(grey, seg, a, Samples::band_masked);
+        if (a.score > best.score) best = a;
+      }
+      if (best.score >= p.min_score) refine_pose(ctx, best, Samples::band_masked);
+      if (best.score >= p.min_score + kBandExtraScore && best.score >= cand.score + kBandGain) {
+        best.nest_visible = nest_visible(grey, spec, best.centre_px, best.size_px, best.white, best.black);
+        cand = best;
+        shadowed = true;
       }
     }
     if (cand.score < p.min_score) {
@@ -284,16 +369,16 @@ void verify_seed(VerifyContext& ctx, const Eigen::Vector2d& c_seed, double s0, c
   }
 }
 
-void refine_pose_clipped(VerifyContext& ctx, Candidate& cand) {
+void refine_pose(VerifyContext& ctx, Candidate& cand, Samples mode) {
   const Segmenter& seg = ctx.seg;
   const cv::Mat& grey = ctx.grey;
-  ctx.bank.correlate(grey, seg, cand, Samples::clipped);
+  ctx.bank.correlate(grey, seg, cand, mode);
   // Ground blobs in the marginal range gain nothing from clipping: stop before the search.
   if (cand.score < ctx.p.min_score - kClipHopelessStart) return;
   const auto score_at = [&](Candidate t, const Eigen::Vector2d& shift, double scale) {
     t.centre_px += shift;
     t.size_px *= scale;
-    ctx.bank.correlate(grey, seg, t, Samples::clipped, true);
+    ctx.bank.correlate(grey, seg, t, mode, true);
     return t;
   };
   // Vertex of the parabola through (−1, a), (0, b), (+1, c), within ±1.

@@ -212,11 +212,13 @@ TEST(Detector, SmallTargetUnderAShadowBandKeepsItsAngle) {
 }
 
 // Dusk (issue 10): white ~45 DN, black ~3 DN, the ground around as dark as the black, JPEG,
-// and a pole's shadow (~7 % of the side wide, 60 % dark) across the target and the whole
-// frame. The band joins the arrow to the dark ground through the white margin, so the
-// dark component is not target-shaped; the white margin's outline still finds it.
+// and a pole's shadow (~7 % of the side wide) across the target and the whole frame. The
+// band joins the arrow to the dark ground through the white margin, so the dark component
+// is not target-shaped; the white margin's outline still finds it. At 60 % dark the
+// margin under the band stays bright; at 85 % it reads as black too, which cuts the margin
+// in two (their union's outline) and takes a strip's share out of every correlation (the
+// band-masked one).
 TEST(Detector, FindsTheTargetAtDuskWithAShadowJoiningItToDarkGround) {
-  constexpr double kDuskBandDarkness = 0.6;
   const tvp::target::TargetSpec spec;
   const int w = 640, h = 480;
   cv::Mat img(h, w, CV_8UC1);
@@ -224,51 +226,53 @@ TEST(Detector, FindsTheTargetAtDuskWithAShadowJoiningItToDarkGround) {
   p.fx_px = 500.0;  // with the barometric height, as the pipeline runs it
   Detector det(spec, p, w, h);
   int cases = 0;
-  for (const double size : {50.0, 70.0, 110.0}) {
-    for (const double angle : {0.3, 2.4}) {
-      for (const double band_dir : {0.7, 2.3}) {
-        ++cases;
-        SynthTarget t;
-        t.size_px = size;
-        t.angle_rad = angle;
-        t.centre_px = Eigen::Vector2d(300.4, 250.7);
-        SynthScene sc;
-        sc.seed = 90 + static_cast<std::uint64_t>(cases);
-        sc.ground_mean_dn = 6;
-        sc.ground_contrast_dn = 2;
-        sc.black_dn = 3;
-        sc.white_dn = 45;
-        sc.noise_sigma_dn = 3;
-        sc.blur_px = 1.0;
-        render_synth(img, spec, t, sc);
-        add_band_shadow(img, t.centre_px, size, band_dir, 0.1, 0.07, kDuskBandDarkness);
-        std::vector<unsigned char> jpeg;
-        cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
-        cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE).copyTo(img);
-        det.reset();
-        const auto& d = det.detect(img, p.fx_px * spec.big_size_m / size);
-        const std::string what =
-            "size " + std::to_string(size) + " angle " + std::to_string(angle) + " band " + std::to_string(band_dir);
-        EXPECT_TRUE(d.found) << what;
-        if (!d.found) continue;
-        EXPECT_EQ(d.target, TargetKind::big) << what;
-        EXPECT_LT((d.centre_px - t.centre_px).norm(), 1.5) << what;
-        EXPECT_LT(std::abs(angle_diff(d.angle_rad, angle)), 2.0 * kPi / 180) << what;
+  for (const double darkness : {0.6, 0.85}) {
+    for (const double size : {50.0, 70.0, 110.0}) {
+      for (const double angle : {0.3, 2.4}) {
+        for (const double band_dir : {0.7, 2.3}) {
+          ++cases;
+          SynthTarget t;
+          t.size_px = size;
+          t.angle_rad = angle;
+          t.centre_px = Eigen::Vector2d(300.4, 250.7);
+          SynthScene sc;
+          sc.seed = 90 + static_cast<std::uint64_t>(cases);
+          sc.ground_mean_dn = 6;
+          sc.ground_contrast_dn = 2;
+          sc.black_dn = 3;
+          sc.white_dn = 45;
+          sc.noise_sigma_dn = 3;
+          sc.blur_px = 1.0;
+          render_synth(img, spec, t, sc);
+          add_band_shadow(img, t.centre_px, size, band_dir, 0.1, 0.07, darkness);
+          std::vector<unsigned char> jpeg;
+          cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
+          cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE).copyTo(img);
+          det.reset();
+          const auto& d = det.detect(img, p.fx_px * spec.big_size_m / size);
+          const std::string what = "darkness " + std::to_string(darkness) + " size " + std::to_string(size) +
+                                   " angle " + std::to_string(angle) + " band " + std::to_string(band_dir);
+          EXPECT_TRUE(d.found) << what;
+          if (!d.found) continue;
+          EXPECT_EQ(d.target, TargetKind::big) << what;
+          EXPECT_LT((d.centre_px - t.centre_px).norm(), 1.5) << what;
+          EXPECT_LT(std::abs(angle_diff(d.angle_rad, angle)), 2.0 * kPi / 180) << what;
+        }
       }
     }
+    // The same dark scene and band without the target: nothing.
+    SynthTarget none;
+    none.present = false;
+    none.centre_px = Eigen::Vector2d(300.4, 250.7);
+    SynthScene sc;
+    sc.ground_mean_dn = 6;
+    sc.ground_contrast_dn = 2;
+    sc.noise_sigma_dn = 3;
+    render_synth(img, spec, none, sc);
+    add_band_shadow(img, none.centre_px, 70.0, 0.7, 0.1, 0.07, darkness);
+    det.reset();
+    EXPECT_FALSE(det.detect(img, p.fx_px * spec.big_size_m / 70.0).found) << "darkness " << darkness;
   }
-  // The same dark scene and band without the target: nothing.
-  SynthTarget none;
-  none.present = false;
-  none.centre_px = Eigen::Vector2d(300.4, 250.7);
-  SynthScene sc;
-  sc.ground_mean_dn = 6;
-  sc.ground_contrast_dn = 2;
-  sc.noise_sigma_dn = 3;
-  render_synth(img, spec, none, sc);
-  add_band_shadow(img, none.centre_px, 70.0, 0.7, 0.1, 0.07, kDuskBandDarkness);
-  det.reset();
-  EXPECT_FALSE(det.detect(img, p.fx_px * spec.big_size_m / 70.0).found);
 }
 
 // The learned threshold tracks with the locked target's levels; a sudden gain step may

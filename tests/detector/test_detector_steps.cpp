@@ -128,7 +128,7 @@ TEST(Segmenter, BrightRelabelAndTheEnclosingSquareOfACutRing) {
       EXPECT_GT(seg.component(largest).depth, 0);
       Eigen::Vector2d centre;
       double s = 0, fill = 0;
-      ASSERT_TRUE(seg.enclosing_square(largest, 1.5, centre, s, fill)) << "angle " << angle << " dec " << dec;
+      ASSERT_TRUE(seg.enclosing_square(largest, -1, 1.5, centre, s, fill)) << "angle " << angle << " dec " << dec;
       // The ring is 1 − 0.6² = 64 % of the square; the band and the cut corner take ~6 %.
       EXPECT_NEAR(fill, 0.60, 0.06) << "angle " << angle << " dec " << dec;
       EXPECT_LT((centre - Eigen::Vector2d(c.x, c.y)).norm(), 1.0 + dec) << "angle " << angle << " dec " << dec;
