@@ -64,6 +64,7 @@ flights=(
   "climb_8ms_15fps|--scenario climb --start-height-m 60 --end-height-m 20 --climb-rate-m-s 8 --climb-accel-m-s2 2 --width 1280 --height 720 --duration-s 26 --fps 15 --seed 512 --max-supersample 3"
   "hover50_tilt20_30fps|--scenario hover --height-m 50 --width 1280 --height 720 --duration-s 10 --rock-deg 20 --rock-hz 0.2 --seed 501 --max-supersample 3"
   "hover50_1080p_15fps|--scenario hover --height-m 50 --width 1920 --height 1080 --duration-s 10 --fps 15 --rock-deg 10 --rock-hz 0.3 --seed 513"
+  "hover220_yawdrift_15fps|--scenario hover --height-m 220 --width 1920 --height 1080 --duration-s 20 --fps 15 --fc-yaw-drift-deg-s 0.3 --seed 520"
   "hover220_shadow_30fps|--scenario hover --height-m 220 --width 1920 --height 1080 --duration-s 10 --shadow-on-target --seed 502"
   "hover220_15fps|--scenario hover --height-m 220 --width 1920 --height 1080 --duration-s 10 --fps 15 --rock-deg 2 --rock-hz 0.3 --seed 514"
   "hover320_15fps|--scenario hover --height-m 320 --width 1920 --height 1080 --duration-s 10 --fps 15 --rock-deg 2 --rock-hz 0.3 --seed 515"

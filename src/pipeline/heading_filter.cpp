@@ -55,6 +55,7 @@ HeadingEstimate HeadingFilter::update(std::int64_t t_ns, double fc_yaw_rad, doub
     offset_rad_ = z;
     var_rad2_ = r;
     monitor_.reset();
+    bias_.reset();
     refit_.reset();
   } else {
     const double dt_s = detail::seconds_between(t_ns_, t_ns);
@@ -63,6 +64,17 @@ HeadingEstimate HeadingFilter::update(std::int64_t t_ns, double fc_yaw_rad, doub
     const double nis = nu * nu / (var + r);
     const bool mismatch = monitor_.observe(nis);
     if (mismatch) var *= detail::inflation_for(nu, var, r);
+    // A steady lag (the FC's yaw error drifting faster than fc_drift_rad expects): the
+    // mean innovation is the offset's error; the gain rises to it, σ keeps it below.
+    // Innovations beyond 3 σ are outliers or jumps (MismatchMonitor's): not in the mean,
+    // and a refit starts it again.
+    detail::BiasMonitor::Result bias;
+    if (mismatch) {
+      bias_.reset();
+    } else if (nis <= detail::MismatchMonitor::kLargeNis) {
+      bias = bias_.observe(nu, var + r, dt_s);
+      var = std::max(var, bias.mean * bias.mean);
+    }
     const double k = var / (var + r);
     const double correction = k * nu;
     const double limit = detail::correction_limit(p_.max_correction_rad_s, dt_s, var);
@@ -79,7 +91,7 @@ HeadingEstimate HeadingFilter::update(std::int64_t t_ns, double fc_yaw_rad, doub
     // frame cannot tell which; σ covers the distance to the vision heading.
     resid = nis > detail::MismatchMonitor::kLargeNis ? std::abs(geometry::wrap_pi(z - offset_rad_)) : e.lag_rad;
     if (mismatch) refit_.refitted(t_ns, std::abs(k_used * nu));
-    resid = std::max(resid, refit_.unconfirmed(t_ns));
+    resid = std::max({resid, refit_.unconfirmed(t_ns), std::sqrt(bias.excess)});
   }
   t_ns_ = t_ns;
   fc_yaw_rad_ = fc_yaw_rad;
@@ -92,6 +104,7 @@ void HeadingFilter::reset() noexcept {
   have_ = false;
   var_rad2_ = 0.0;
   monitor_.reset();
+  bias_.reset();
   refit_.reset();
 }
 

@@ -470,6 +470,7 @@ recording::TelemetryLog make_telemetry(const Trajectory& trajectory, const Timin
       for (int a = 0; a < 3; ++a)
         e[a] = bias[a] + noise.attitude_wander_deg * kDeg * wander[a].value(ts) +
                rng.uniform(-1.0, 1.0) * noise.attitude_white_deg * kDeg;
+    e[2] += noise.yaw_drift_deg_s * kDeg * static_cast<double>(t - begin) * 1e-9;
     log.attitude.push_back({t + latency_ns, p.attitude.roll_rad + e[0], p.attitude.pitch_rad + e[1],
                             geometry::wrap_pi(p.attitude.yaw_rad + e[2])});
   }

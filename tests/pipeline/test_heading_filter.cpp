@@ -28,9 +28,10 @@ struct Flown {
   double within_3sigma = 0.0;
 };
 
-/// FC yaw = truth + a 4° compass error drifting by 0.5°/min + white 0.02°; vision =
-/// truth + white vision_sigma_deg.
-Flown fly(double fps, double rate_deg_s, double vision_sigma_deg, double seconds = 20.0, unsigned seed = 3) {
+/// FC yaw = truth + a 4° compass error drifting by fc_drift_deg_s (0.5°/min) + white
+/// 0.02°; vision = truth + white vision_sigma_deg.
+Flown fly(double fps, double rate_deg_s, double vision_sigma_deg, double seconds = 20.0, unsigned seed = 3,
+          double fc_drift_deg_s = 0.5 / 60.0) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   HeadingFilter f(HeadingFilterParams{});
@@ -41,7 +42,7 @@ Flown fly(double fps, double rate_deg_s, double vision_sigma_deg, double seconds
   for (int k = 0; k < static_cast<int>(seconds * fps); ++k) {
     const double t = k / fps;
     const double yaw = true_yaw(t, rate_deg_s, 124.0);
-    const double fc = yaw + (4.0 + 0.5 * t / 60.0 + 0.02 * n01(rng)) * kDeg;
+    const double fc = yaw + (4.0 + fc_drift_deg_s * t + 0.02 * n01(rng)) * kDeg;
     const double vision = yaw + vision_sigma_deg * kDeg * n01(rng);
     const HeadingEstimate e = f.update(k * dt_ns, fc, vision, vision_sigma_deg * kDeg);
     if (t < 3.0) continue;  // converging from the first vision heading
@@ -79,6 +80,22 @@ TEST(HeadingFilter, AveragesTheNoiseOfASmallTargetsAngle) {
     const Flown sweeping = fly(fps, 150.0, 0.6, 30.0);
     EXPECT_LT(sweeping.rms_deg, 0.3) << fps;
     EXPECT_GT(sweeping.within_3sigma, 0.98) << fps;
+  }
+}
+
+TEST(HeadingFilter, AnFcYawErrorDriftingFasterThanExpectedIsFollowedAndShowsInSigma) {
+  // 0.3°/s: six times the random walk fc_yaw_drift expects over a second, steady. Each
+  // innovation stays within its spread at altitude (σ 0.6° per frame), but their mean
+  // does not: the filter must neither lag by ~1° behind a confident σ nor give up the
+  // averaging where the drift is slow (the 0.5°/min of the other tests).
+  for (double fps : {15.0, 30.0}) {
+    for (double drift : {0.3, -0.3, 1.0}) {
+      const Flown r = fly(fps, 1e-6, 0.6, 30.0, 5, drift);
+      EXPECT_GT(r.within_3sigma, 0.98) << fps << " fps, " << drift << " deg/s";
+      EXPECT_LT(r.rms_deg, 0.35) << fps << " fps, " << drift << " deg/s";
+    }
+    const Flown slow = fly(fps, 1e-6, 0.6, 30.0, 5);
+    EXPECT_LT(slow.rms_deg, 0.6 / 4.0) << fps;
   }
 }
 

@@ -61,6 +61,7 @@ struct Args {
   double duration_s = -1.0;
   std::uint64_t seed = 1;
   std::string noise_model = "paper";
+  double fc_yaw_drift_deg_s = 0.0;
   double height_m = 220.0;
   double start_height_m = 60.0, end_height_m = 0.3;
   double yaw_deg = 30.0;
@@ -176,6 +177,7 @@ void check_args(const Args& a, bool duration_given) {
   check_number("--rock-deg", a.rock_deg, 0.0, 45.0);
   check_number("--rock-hz", a.rock_hz, 0.0, 100.0, true);
   check_number("--drift", a.drift, 0.0, kInf);
+  check_number("--fc-yaw-drift-deg-s", a.fc_yaw_drift_deg_s, -10.0, 10.0);
   check_number("--sensor-noise-dn", a.sensor_noise_dn, 0.0, 255.0);
   check_number("--exposure-ms", a.exposure_ms, 0.0, 1000.0);
   check_number("--psf-px", a.psf_px, 0.0, 100.0);
@@ -291,6 +293,7 @@ int run(const Args& a, bool duration_given) {
   if (t_ns.empty()) throw std::runtime_error("--duration-s gives no frames at this --fps");
   sim::TelemetryNoise noise;
   noise.enabled = a.noise_model == "paper";
+  noise.yaw_drift_deg_s = a.fc_yaw_drift_deg_s;
   const recording::TelemetryLog telemetry =
       sim::make_telemetry(*trajectory, timing, noise, t_ns.front(), t_ns.back(), a.seed);
   const sim::GainSchedule gain(duration_s, !a.no_gain_changes, a.seed);
@@ -429,6 +432,9 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", a.duration_s, "flight length, s (default 10; landing 60; climb 30; handoff 20; keyframes: their span)");
   app.add_option("--seed", a.seed, "random seed (scene, motion, noise)")->capture_default_str();
   app.add_option("--noise-model", a.noise_model, "telemetry errors: paper (attitude ±0.2°, baro ±10 m high up) | none")
+      ->capture_default_str();
+  app.add_option("--fc-yaw-drift-deg-s", a.fc_yaw_drift_deg_s,
+                 "the FC's yaw error grows at this rate, deg/s (a compass or gyro drift; on top of --noise-model)")
       ->capture_default_str();
   app.add_option("--height-m", a.height_m, "hover / leave / no-target / handoff height above the target, m")->capture_default_str();
   app.add_option("--start-height-m", a.start_height_m, "landing, climb: start height, m")->capture_default_str();

@@ -38,6 +38,47 @@ class MismatchMonitor {
   int run_ = 0;
 };
 
+/// Detects a slow model error that no single innovation shows: a drift of the FC's yaw
+/// error faster than the random walk the filter expects (a compass pulled by the tether's
+/// current, a gyro bias) makes the filter lag by a steady amount that stays well inside
+/// each innovation's spread at altitude (0.3°/s at 220 m: ~0.9° behind, σ 0.1°, every
+/// innovation < 1 σ). The innovation's expectation is the filter's error, so their mean
+/// over kWindow_s (exponentially weighted, normalised for its start) estimates it; a
+/// fitting model's innovations are white, which gives that mean's spread. The mean's square
+/// beyond that spread goes into σ (on a fitting model it is ~0); beyond kSigmas of the
+/// spread the mean is taken as the filter's error and its gain rises to it (covariance
+/// matching on the mean, as MismatchMonitor does on one innovation).
+class BiasMonitor {
+ public:
+  static constexpr double kWindow_s = 2.0;
+  static constexpr double kSigmas = 3.0;
+  /// At least this share of a full window behind the mean before it counts (~1.4 s).
+  static constexpr double kMinWeight = 0.5;
+
+  struct Result {
+    double mean = 0.0;    ///< the mean innovation when significant (beyond kSigmas), else 0
+    double excess = 0.0;  ///< mean² less its spread under a fitting model (≥ 0): the error², unbiased
+  };
+  /// Adds innovation nu (predicted variance s) dt_s after the last update (the caller
+  /// leaves out outliers, whose spread is not s).
+  Result observe(double nu, double s, double dt_s) noexcept {
+    const double w = 1.0 - std::exp(-std::max(dt_s, 0.0) / kWindow_s);
+    sum_ = (1.0 - w) * sum_ + w * nu;
+    var_ = (1.0 - w) * (1.0 - w) * var_ + w * w * s;
+    weight_ = (1.0 - w) * weight_ + w;
+    Result r;
+    if (weight_ < kMinWeight) return r;
+    const double mean = sum_ / weight_, var_mean = var_ / (weight_ * weight_);
+    r.excess = std::max(0.0, mean * mean - var_mean);
+    if (mean * mean > kSigmas * kSigmas * var_mean) r.mean = mean;
+    return r;
+  }
+  void reset() noexcept { sum_ = var_ = weight_ = 0.0; }
+
+ private:
+  double sum_ = 0.0, var_ = 0.0, weight_ = 0.0;
+};
+
 /// What a refit (MismatchMonitor) moved the output by, kept in σ while it is unconfirmed.
 /// Two frames that agree with each other but not with the model may be a real change the
 /// model did not predict (an FC yaw reset, a manoeuvre) or a detector error that lasted

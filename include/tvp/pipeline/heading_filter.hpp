@@ -71,6 +71,7 @@ class HeadingFilter {
   double offset_rad_ = 0.0;   ///< heading − FC yaw
   double var_rad2_ = 0.0;     ///< of offset_rad_
   detail::MismatchMonitor monitor_;
+  detail::BiasMonitor bias_;
   detail::RefitMemory refit_;
 };
 

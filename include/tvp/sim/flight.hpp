@@ -152,6 +152,10 @@ struct TelemetryNoise {
   double baro_bound_high_m = 10.0;
   double baro_high_m = 220.0;
   double baro_white_fraction = 0.2;
+  /// The FC's yaw error growing at this rate, deg/s, from the first sample (a compass
+  /// pulled by the tether's current, a gyro bias the FC's estimator does not see); on top
+  /// of the above, and also with enabled false. 0 = none.
+  double yaw_drift_deg_s = 0.0;
 };
 double baro_error_bound_m(const TelemetryNoise& noise, double height_m) noexcept;
 
