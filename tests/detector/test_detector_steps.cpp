@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -133,6 +134,61 @@ TEST(Segmenter, BrightRelabelAndTheEnclosingSquareOfACutRing) {
       EXPECT_NEAR(fill, 0.60, 0.06) << "angle " << angle << " dec " << dec;
       EXPECT_LT((centre - Eigen::Vector2d(c.x, c.y)).norm(), 1.0 + dec) << "angle " << angle << " dec " << dec;
       EXPECT_NEAR(s, side, 1.5 + dec) << "angle " << angle << " dec " << dec;
+    }
+  }
+}
+
+// A band through the centre cuts the ring in two halves: neither half's outline is the
+// square, the union of the two is (verify_bright_pairs).
+TEST(Segmenter, TheEnclosingSquareOfARingCutInTwoIsTheUnionsOfItsHalves) {
+  for (const double angle : {0.0, 0.35, 0.785}) {
+    for (const int dec : {1, 2}) {
+      cv::Mat img(240, 320, CV_8UC1, cv::Scalar(6));  // dark ground
+      const cv::Point2f c(161.3f, 118.6f);
+      const float side = 90.0f;
+      const cv::RotatedRect outer(c, {side, side}, static_cast<float>(angle * 180.0 / M_PI));
+      const cv::RotatedRect inner(c, {0.6f * side, 0.6f * side}, static_cast<float>(angle * 180.0 / M_PI));
+      cv::Point2f po[4], pi[4];
+      outer.points(po);
+      inner.points(pi);
+      std::vector<cv::Point> vo(po, po + 4), vi(pi, pi + 4);
+      for (auto& p : vo) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+      for (auto& p : vi) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+      cv::fillConvexPoly(img, vo, cv::Scalar(45));
+      cv::fillConvexPoly(img, vi, cv::Scalar(3));
+      // A dark band 6 px wide through the centre, from one corner to the opposite one.
+      cv::line(img, po[0] + 0.2f * (po[0] - c), po[2] + 0.2f * (po[2] - c), cv::Scalar(3), 6);
+      DetectorParams p;
+      p.decimate = dec;
+      Segmenter seg(p, img.cols, img.rows);
+      StageTimings t;
+      seg.run(img, cv::Rect(0, 0, img.cols, img.rows), dec, -1, t);
+      seg.relabel(Polarity::bright, t);
+      // The two halves: the two largest bright components.
+      int a = -1, b = -1;
+      for (int i = 0; i < seg.component_count(); ++i) {
+        if (a < 0 || seg.component(i).area > seg.component(a).area) {
+          b = a;
+          a = i;
+        } else if (b < 0 || seg.component(i).area > seg.component(b).area) {
+          b = i;
+        }
+      }
+      const std::string what = "angle " + std::to_string(angle) + " dec " + std::to_string(dec);
+      ASSERT_GE(b, 0) << what;
+      EXPECT_GT(seg.component(b).area, seg.component(a).area / 2) << what;  // halves, not a corner
+      Eigen::Vector2d centre;
+      double s = 0, fill = 0;
+      for (const int half : {a, b}) {
+        const bool square = seg.enclosing_square(half, -1, 1.5, centre, s, fill);
+        EXPECT_FALSE(square && (centre - Eigen::Vector2d(c.x, c.y)).norm() < 2.0 + dec && std::abs(s - side) < 2.0 + dec)
+            << what;
+      }
+      ASSERT_TRUE(seg.enclosing_square(a, b, 1.5, centre, s, fill)) << what;
+      EXPECT_LT((centre - Eigen::Vector2d(c.x, c.y)).norm(), 1.0 + dec) << what;
+      EXPECT_NEAR(s, side, 1.5 + dec) << what;
+      // The ring is 64 % of the square; the band takes ~6 %.
+      EXPECT_NEAR(fill, 0.58, 0.06) << what;
     }
   }
 }
