@@ -89,6 +89,20 @@ TEST(Segmenter, NoContrastInReachMeansNothingIsDarkAndDecimationKeepsWhiteMargin
   EXPECT_EQ(c[0].area, 11 * 12 * 2 + 2);
 }
 
+// A white (45 DN) square ring of the given side, its hole 0.6 of it and black (3 DN),
+// rotated by angle_rad about c; po: the outer corners.
+void draw_ring(cv::Mat& img, cv::Point2f c, float side, double angle_rad, cv::Point2f (&po)[4]) {
+  const auto deg = static_cast<float>(angle_rad * 180.0 / M_PI);
+  cv::Point2f pi[4];
+  cv::RotatedRect(c, {side, side}, deg).points(po);
+  cv::RotatedRect(c, {0.6f * side, 0.6f * side}, deg).points(pi);
+  std::vector<cv::Point> vo(po, po + 4), vi(pi, pi + 4);
+  for (auto& p : vo) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+  for (auto& p : vi) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+  cv::fillConvexPoly(img, vo, cv::Scalar(45));
+  cv::fillConvexPoly(img, vi, cv::Scalar(3));
+}
+
 // The bright retry (a shadow band joining the arrow to dark ground): the white margin's
 // components, and the square enclosing the larger piece when a dark band cuts the ring.
 TEST(Segmenter, BrightRelabelAndTheEnclosingSquareOfACutRing) {
@@ -97,16 +111,8 @@ TEST(Segmenter, BrightRelabelAndTheEnclosingSquareOfACutRing) {
       cv::Mat img(240, 320, CV_8UC1, cv::Scalar(6));  // dark ground
       const cv::Point2f c(161.3f, 118.6f);
       const float side = 90.0f;
-      const cv::RotatedRect outer(c, {side, side}, static_cast<float>(angle * 180.0 / M_PI));
-      const cv::RotatedRect inner(c, {0.6f * side, 0.6f * side}, static_cast<float>(angle * 180.0 / M_PI));
-      cv::Point2f po[4], pi[4];
-      outer.points(po);
-      inner.points(pi);
-      std::vector<cv::Point> vo(po, po + 4), vi(pi, pi + 4);
-      for (auto& p : vo) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
-      for (auto& p : vi) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
-      cv::fillConvexPoly(img, vo, cv::Scalar(45));
-      cv::fillConvexPoly(img, vi, cv::Scalar(3));
+      cv::Point2f po[4];
+      draw_ring(img, c, side, angle, po);
       // A dark band 6 px wide across one corner of the ring, cutting it off.
       const cv::Point2f corner = po[0];
       const cv::Point2f towards = c - corner;
@@ -146,16 +152,8 @@ TEST(Segmenter, TheEnclosingSquareOfARingCutInTwoIsTheUnionsOfItsHalves) {
       cv::Mat img(240, 320, CV_8UC1, cv::Scalar(6));  // dark ground
       const cv::Point2f c(161.3f, 118.6f);
       const float side = 90.0f;
-      const cv::RotatedRect outer(c, {side, side}, static_cast<float>(angle * 180.0 / M_PI));
-      const cv::RotatedRect inner(c, {0.6f * side, 0.6f * side}, static_cast<float>(angle * 180.0 / M_PI));
-      cv::Point2f po[4], pi[4];
-      outer.points(po);
-      inner.points(pi);
-      std::vector<cv::Point> vo(po, po + 4), vi(pi, pi + 4);
-      for (auto& p : vo) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
-      for (auto& p : vi) p = cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
-      cv::fillConvexPoly(img, vo, cv::Scalar(45));
-      cv::fillConvexPoly(img, vi, cv::Scalar(3));
+      cv::Point2f po[4];
+      draw_ring(img, c, side, angle, po);
       // A dark band 6 px wide through the centre, from one corner to the opposite one.
       cv::line(img, po[0] + 0.2f * (po[0] - c), po[2] + 0.2f * (po[2] - c), cv::Scalar(3), 6);
       DetectorParams p;
