@@ -176,10 +176,17 @@ TEST(Tvpd, EndToEndWithTheFcSimulatorAndGpsd) {
     const auto& tr = truth.by_t.at(truth.frame_t.at(static_cast<std::size_t>(*rows[i].sequence)));
     err_h.push_back((fixes[i].uav_ned_m.head<2>() - tr.uav_ned_m->head<2>()).norm());
   }
-  const double valid_share = static_cast<double>(err_h.size()) / static_cast<double>(rows.size());
-  std::printf("daemon: %zu frames, %.1f %% valid, horizontal RMS %.4f m against the truth\n", rows.size(),
-              100 * valid_share, rms(err_h));
-  EXPECT_GE(valid_share, 0.9);
+  // Until the FC simulator's first attitude reaches tvpd, its frames have no telemetry
+  // (about 0.3 s idle, 0.6 s on a loaded 2-core machine): bounded on its own. From then
+  // on, every frame of this hover with exact telemetry should be a valid fix.
+  std::size_t startup = 0;
+  while (startup < fixes.size() && fixes[startup].status == FixStatus::telemetry_missing) ++startup;
+  const double valid_share = static_cast<double>(err_h.size()) / static_cast<double>(rows.size() - startup);
+  std::printf("daemon: %zu frames, %zu before the first telemetry, then %.1f %% valid, horizontal RMS %.4f m"
+              " against the truth\n",
+              rows.size(), startup, 100 * valid_share, rms(err_h));
+  EXPECT_LE(startup, 45U) << "frames without telemetry at the start (1.5 s at 30 frames/s)";
+  EXPECT_GE(valid_share, 0.98);
   EXPECT_LE(rms(err_h), 0.10) << "the replay bar for a hover with exact telemetry";
 
   // --- what gpsd reports ----------------------------------------------------------------
